@@ -1,0 +1,223 @@
+//! Dense encodings: an `H x W` grid of samples over a box (SPEC §3).
+//!
+//! Where a channel depends on the column only (or the row only) — every channel of a pinhole
+//! camera, and the image-location and Cam-Conv baselines always — it is computed once per
+//! column (row) and then broadcast, which turns most of the work into memory writes. Other
+//! cameras are sampled point by point, with Newton's method seeded from the model's table.
+
+use super::sinusoids::{SinCos, ladder};
+use super::sparse::image_coord;
+use super::{DenseLayout, EncodeStats, EncodingKind, EncodingParams, OutputLenError, check_len};
+use crate::geometry::{CameraModel, PixelBox};
+
+const ZERO: SinCos = SinCos { sin: 0.0, cos: 1.0 };
+
+/// Reusable scratch space for dense encodings; holds no per-frame state, so one per thread.
+#[derive(Debug, Default, Clone)]
+pub struct DenseEncoder {
+    /// Per column: the column-dependent channel values.
+    cols: Vec<f32>,
+    /// Per row: the row-dependent channel values.
+    rows: Vec<f32>,
+    /// One grid point's channel values (non-separable path).
+    point: Vec<f32>,
+}
+
+/// Sample positions of a grid axis over `[lo, hi]` with `n` samples.
+#[inline]
+fn sample(lo: f64, hi: f64, n: u32, i: u32, align_corners: bool) -> f64 {
+    if align_corners {
+        if n == 1 {
+            (lo + hi) / 2.0
+        } else {
+            lo + f64::from(i) * (hi - lo) / f64::from(n - 1)
+        }
+    } else {
+        lo + (f64::from(i) + 0.5) * (hi - lo) / f64::from(n)
+    }
+}
+
+impl DenseEncoder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Fills `out` (`params.dense_len()` values) with the dense encoding of box `b`.
+    pub fn encode(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        params: &EncodingParams,
+        out: &mut [f32],
+    ) -> Result<EncodeStats, OutputLenError> {
+        check_len(out, params.dense_len())?;
+        let separable = match params.kind {
+            EncodingKind::Kpe => model.is_pinhole(),
+            EncodingKind::ImageLocation | EncodingKind::Camconv => true,
+            EncodingKind::Ray => false,
+        };
+        if separable {
+            self.separable(model, b, params, out);
+            Ok(EncodeStats::default())
+        } else {
+            Ok(self.pointwise(model, b, params, out))
+        }
+    }
+
+    fn separable(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        p: &EncodingParams,
+        out: &mut [f32],
+    ) {
+        let d = p.dense;
+        let (h, w) = (d.height as usize, d.width as usize);
+        let c = p.dense_channels();
+        // Channel indices fed by the column (x) and by the row (y).
+        let half = c / 2;
+        let x_channel = |n: usize| match p.kind {
+            EncodingKind::Camconv => 2 * n,
+            _ => 4 * (n / 2) + n % 2,
+        };
+        let y_channel = |n: usize| {
+            x_channel(n)
+                + if p.kind == EncodingKind::Camconv {
+                    1
+                } else {
+                    2
+                }
+        };
+
+        self.cols.clear();
+        self.rows.clear();
+        for j in 0..d.width {
+            let u = sample(b.x_min, b.x_max, d.width, j, d.align_corners);
+            axis_values(model, p, u, 0, &mut self.cols);
+        }
+        for i in 0..d.height {
+            let v = sample(b.y_min, b.y_max, d.height, i, d.align_corners);
+            axis_values(model, p, v, 1, &mut self.rows);
+        }
+
+        match d.layout {
+            DenseLayout::Chw => {
+                let plane = h * w;
+                for n in 0..half {
+                    let xs = &mut out[x_channel(n) * plane..][..plane];
+                    let (first, rest) = xs.split_at_mut(w);
+                    for (dst, src) in first.iter_mut().zip(self.cols.iter().skip(n).step_by(half)) {
+                        *dst = *src;
+                    }
+                    for row in rest.chunks_exact_mut(w) {
+                        row.copy_from_slice(first);
+                    }
+                    let ys = &mut out[y_channel(n) * plane..][..plane];
+                    for (row, val) in ys
+                        .chunks_exact_mut(w)
+                        .zip(self.rows.iter().skip(n).step_by(half))
+                    {
+                        row.fill(*val);
+                    }
+                }
+            }
+            DenseLayout::Hwc => {
+                for (row, yv) in out
+                    .chunks_exact_mut(w * c)
+                    .zip(self.rows.chunks_exact(half))
+                {
+                    for (px, xv) in row.chunks_exact_mut(c).zip(self.cols.chunks_exact(half)) {
+                        for n in 0..half {
+                            px[x_channel(n)] = xv[n];
+                            px[y_channel(n)] = yv[n];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn pointwise(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        p: &EncodingParams,
+        out: &mut [f32],
+    ) -> EncodeStats {
+        let d = p.dense;
+        let (h, w) = (d.height as usize, d.width as usize);
+        let c = p.dense_channels();
+        let plane = h * w;
+        let l = p.num_frequencies as usize;
+        let mut stats = EncodeStats::default();
+        let mut rx = [ZERO; 16];
+        let mut ry = [ZERO; 16];
+        self.point.resize(c, 0.0);
+        for i in 0..d.height {
+            let v = sample(b.y_min, b.y_max, d.height, i, d.align_corners);
+            for j in 0..d.width {
+                let u = sample(b.x_min, b.x_max, d.width, j, d.align_corners);
+                let ray = model.ray(u, v);
+                if !ray.in_domain {
+                    stats.points_beyond_fold += 1;
+                }
+                let dir = ray.dir;
+                let vals = &mut self.point;
+                match p.kind {
+                    EncodingKind::Ray => {
+                        let n = dir.normalize();
+                        vals.copy_from_slice(&[n.x as f32, n.y as f32, n.z as f32]);
+                    }
+                    _ => {
+                        ladder(SinCos::of_direction(dir.x, dir.z), &mut rx[..l]);
+                        ladder(SinCos::of_direction(dir.y, dir.z), &mut ry[..l]);
+                        for k in 0..l {
+                            vals[4 * k] = rx[k].sin as f32;
+                            vals[4 * k + 1] = rx[k].cos as f32;
+                            vals[4 * k + 2] = ry[k].sin as f32;
+                            vals[4 * k + 3] = ry[k].cos as f32;
+                        }
+                    }
+                }
+                let idx = i as usize * w + j as usize;
+                match d.layout {
+                    DenseLayout::Hwc => out[idx * c..][..c].copy_from_slice(vals),
+                    DenseLayout::Chw => {
+                        for (ch, val) in vals.iter().enumerate() {
+                            out[ch * plane + idx] = *val;
+                        }
+                    }
+                }
+            }
+        }
+        stats
+    }
+}
+
+/// Appends the values of the channels that depend on one axis coordinate `t` (a column's `u`
+/// for axis 0, a row's `v` for axis 1), in channel order.
+fn axis_values(model: &CameraModel, p: &EncodingParams, t: f64, axis: usize, dst: &mut Vec<f32>) {
+    let l = p.num_frequencies as usize;
+    let (size, f, c) = if axis == 0 {
+        (model.width(), model.fx(), model.cx())
+    } else {
+        (model.height(), model.fy(), model.cy())
+    };
+    let first = match p.kind {
+        EncodingKind::Camconv => {
+            dst.extend_from_slice(&[
+                ((t - c) / p.camconv_scale) as f32,
+                ((t - c) / f).atan() as f32,
+                image_coord(t, f64::from(size)) as f32,
+            ]);
+            return;
+        }
+        EncodingKind::ImageLocation => SinCos::of_angle(image_coord(t, f64::from(size))),
+        _ => SinCos::of_slope((t - c) / f),
+    };
+    let mut rungs = [ZERO; 16];
+    ladder(first, &mut rungs[..l]);
+    for r in &rungs[..l] {
+        dst.extend_from_slice(&[r.sin as f32, r.cos as f32]);
+    }
+}

@@ -1,0 +1,53 @@
+//! The encodings of SPEC §3: sparse and dense KPE and the paper's baselines.
+//!
+//! Every encoder writes into a caller-provided `&mut [f32]`, so one code path fills a `Vec`,
+//! a ROS message field or an iceoryx2 shared-memory loan. Values are computed in f64 and
+//! rounded once to f32.
+
+mod dense;
+mod fast_atan;
+mod params;
+mod sinusoids;
+mod sparse;
+
+pub use dense::DenseEncoder;
+pub use fast_atan::atan2 as fast_atan2;
+pub use params::{
+    DenseLayout, DenseShape, EncodingKind, EncodingParams, ParamsError, SparsePoints,
+};
+pub use sinusoids::{SinCos, ladder};
+pub use sparse::{encode_angles, encode_sparse};
+
+use thiserror::Error;
+
+/// A caller passed a buffer of the wrong size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("output buffer holds {got} values, the encoding needs {expected}")]
+pub struct OutputLenError {
+    pub expected: usize,
+    pub got: usize,
+}
+
+/// What an encoder noticed while filling its buffer.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EncodeStats {
+    /// Points beyond the distortion model's fold, encoded at the edge of the modelled field.
+    pub points_beyond_fold: u32,
+}
+
+impl EncodeStats {
+    pub fn add(&mut self, other: EncodeStats) {
+        self.points_beyond_fold += other.points_beyond_fold;
+    }
+}
+
+fn check_len(out: &[f32], expected: usize) -> Result<(), OutputLenError> {
+    if out.len() == expected {
+        Ok(())
+    } else {
+        Err(OutputLenError {
+            expected,
+            got: out.len(),
+        })
+    }
+}

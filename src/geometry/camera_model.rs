@@ -1,0 +1,283 @@
+//! `CameraModel`: a validated CameraInfo with `image_geometry` semantics.
+
+use glam::DVec3;
+use thiserror::Error;
+
+use super::distortion::{Distortion, Equidistant, RadialTangential};
+use crate::msgs::sensor_msgs::CameraInfo;
+
+/// How to treat the distortion coefficients (parameter `lens`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LensMode {
+    /// Use D when any coefficient is non-zero.
+    #[default]
+    Auto,
+    /// Ignore D: the paper's exact `atan((u - cx) / fx)`.
+    Pinhole,
+}
+
+/// Why a CameraInfo cannot be used. The frame it belongs to is skipped.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CalibrationError {
+    #[error("camera matrix K is all zero (uncalibrated camera)")]
+    Uncalibrated,
+    #[error("focal length must be finite and positive, got fx={fx}, fy={fy}")]
+    BadFocalLength { fx: f64, fy: f64 },
+    #[error("principal point must be finite, got cx={cx}, cy={cy}")]
+    BadPrincipalPoint { cx: f64, cy: f64 },
+    #[error(
+        "projection matrix P has no usable focal length (fx={fx}, fy={fy}) but image_is_rectified is set"
+    )]
+    BadProjection { fx: f64, fy: f64 },
+    #[error("distortion coefficient D[{index}] is not finite")]
+    NonFiniteDistortion { index: usize },
+    #[error(
+        "unknown distortion model {0:?} (expected plumb_bob, rational_polynomial or equidistant)"
+    )]
+    UnknownModel(String),
+    #[error("distortion model {model} takes {expected} coefficients, got {got}")]
+    WrongDistortionLength {
+        model: String,
+        expected: &'static str,
+        got: usize,
+    },
+    #[error("image size is zero ({width}x{height} after roi and binning)")]
+    EmptyImage { width: u32, height: u32 },
+}
+
+/// A viewing ray through a pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    /// Direction in the camera's optical frame (x right, y down, z forward); not normalised.
+    pub dir: DVec3,
+    /// False when the pixel lies beyond the fold of the distortion model, where the model has no
+    /// physical inverse; the ray is then the edge of the modelled field of view.
+    pub in_domain: bool,
+}
+
+impl Ray {
+    /// `(theta_x, theta_y) = (atan2(X, Z), atan2(Y, Z))`.
+    #[inline]
+    pub fn angles(&self) -> (f64, f64) {
+        (self.dir.x.atan2(self.dir.z), self.dir.y.atan2(self.dir.z))
+    }
+}
+
+/// Stride in published pixels of the table of undistorted points that seeds Newton's method.
+const GUESS_STRIDE: f64 = 16.0;
+
+/// The camera of one CameraInfo, mapping published-image pixels to rays.
+#[derive(Debug, Clone)]
+pub struct CameraModel {
+    width: u32,
+    height: u32,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    distortion: Distortion,
+    distortion_model: String,
+    /// Undistorted points on a coarse grid (radial-tangential lenses only): a Newton start
+    /// within a few digits of the answer, so each solve takes one or two iterations.
+    guess: GuessTable,
+}
+
+#[derive(Debug, Clone, Default)]
+struct GuessTable {
+    cols: usize,
+    rows: usize,
+    /// `(x, y)` per node, NaN where the node is outside the model's domain.
+    points: Vec<[f64; 2]>,
+}
+
+impl CameraModel {
+    /// Validates `info` and builds the model. `rectified` selects the P path (no distortion).
+    pub fn new(
+        info: &CameraInfo,
+        lens: LensMode,
+        rectified: bool,
+    ) -> Result<Self, CalibrationError> {
+        let bx = f64::from(info.binning_x.max(1));
+        let by = f64::from(info.binning_y.max(1));
+        let roi = &info.roi;
+        let (full_w, full_h) = if roi.width == 0 || roi.height == 0 {
+            (info.width, info.height)
+        } else {
+            (roi.width, roi.height)
+        };
+        let width = full_w / info.binning_x.max(1);
+        let height = full_h / info.binning_y.max(1);
+        if width == 0 || height == 0 {
+            return Err(CalibrationError::EmptyImage { width, height });
+        }
+
+        let (fx, fy, cx, cy) = if rectified {
+            let p = &info.p;
+            (p[0], p[5], p[2], p[6])
+        } else {
+            let k = &info.k;
+            if k.iter().all(|v| *v == 0.0) {
+                return Err(CalibrationError::Uncalibrated);
+            }
+            (k[0], k[4], k[2], k[5])
+        };
+        if !(fx.is_finite() && fy.is_finite() && fx > 0.0 && fy > 0.0) {
+            return Err(if rectified {
+                CalibrationError::BadProjection { fx, fy }
+            } else {
+                CalibrationError::BadFocalLength { fx, fy }
+            });
+        }
+        if !(cx.is_finite() && cy.is_finite()) {
+            return Err(CalibrationError::BadPrincipalPoint { cx, cy });
+        }
+
+        let use_d = !rectified && lens == LensMode::Auto;
+        let (distortion, distortion_model) = if use_d {
+            Self::distortion(info)?
+        } else {
+            (Distortion::None, String::new())
+        };
+
+        let mut model = Self {
+            width,
+            height,
+            fx: fx / bx,
+            fy: fy / by,
+            cx: (cx - f64::from(roi.x_offset)) / bx,
+            cy: (cy - f64::from(roi.y_offset)) / by,
+            distortion,
+            distortion_model,
+            guess: GuessTable::default(),
+        };
+        model.guess = model.build_guess_table();
+        Ok(model)
+    }
+
+    fn distortion(info: &CameraInfo) -> Result<(Distortion, String), CalibrationError> {
+        let d = &info.d;
+        if let Some(index) = d.iter().position(|v| !v.is_finite()) {
+            return Err(CalibrationError::NonFiniteDistortion { index });
+        }
+        let name = info.distortion_model.as_str();
+        let (expected, ok): (&'static str, bool) = match name {
+            "plumb_bob" => ("4 or 5", matches!(d.len(), 0 | 4 | 5)),
+            "rational_polynomial" => ("8", matches!(d.len(), 0 | 8)),
+            "equidistant" | "fisheye" => ("4", matches!(d.len(), 0 | 4)),
+            "" if d.iter().all(|v| *v == 0.0) => ("0", true),
+            _ => return Err(CalibrationError::UnknownModel(name.to_string())),
+        };
+        if !ok {
+            return Err(CalibrationError::WrongDistortionLength {
+                model: name.to_string(),
+                expected,
+                got: d.len(),
+            });
+        }
+        if d.iter().all(|v| *v == 0.0) {
+            // All-zero D is a pinhole camera; report it as such.
+            return Ok((Distortion::None, String::new()));
+        }
+        let distortion = match name {
+            "equidistant" | "fisheye" => Distortion::Equidistant(Equidistant::new(d)),
+            _ => Distortion::RadialTangential(RadialTangential::new(d)),
+        };
+        Ok((distortion, name.to_string()))
+    }
+
+    fn build_guess_table(&self) -> GuessTable {
+        let Distortion::RadialTangential(m) = &self.distortion else {
+            return GuessTable::default();
+        };
+        let cols = (f64::from(self.width) / GUESS_STRIDE).ceil() as usize + 1;
+        let rows = (f64::from(self.height) / GUESS_STRIDE).ceil() as usize + 1;
+        let mut points = Vec::with_capacity(cols * rows);
+        for r in 0..rows {
+            for c in 0..cols {
+                let (xd, yd) = self.normalise(c as f64 * GUESS_STRIDE, r as f64 * GUESS_STRIDE);
+                let u = m.undistort_from(xd, yd, None);
+                points.push(if u.in_domain {
+                    [u.ray[0], u.ray[1]]
+                } else {
+                    [f64::NAN, f64::NAN]
+                });
+            }
+        }
+        GuessTable { cols, rows, points }
+    }
+
+    /// Bilinear interpolation in the guess table, when the four nodes around `(u, v)` exist.
+    fn guess(&self, u: f64, v: f64) -> Option<(f64, f64)> {
+        let g = &self.guess;
+        let (fu, fv) = (u / GUESS_STRIDE, v / GUESS_STRIDE);
+        if !(fu >= 0.0 && fv >= 0.0) {
+            return None;
+        }
+        let (c, r) = (fu.floor() as usize, fv.floor() as usize);
+        if c + 1 >= g.cols || r + 1 >= g.rows {
+            return None;
+        }
+        let (a, b) = (fu - c as f64, fv - r as f64);
+        let at = |rr: usize, cc: usize| g.points.get(rr * g.cols + cc).copied();
+        let (p00, p01, p10, p11) = (at(r, c)?, at(r, c + 1)?, at(r + 1, c)?, at(r + 1, c + 1)?);
+        let lerp = |i: usize| {
+            (1.0 - b) * ((1.0 - a) * p00[i] + a * p01[i]) + b * ((1.0 - a) * p10[i] + a * p11[i])
+        };
+        let (x, y) = (lerp(0), lerp(1));
+        (x.is_finite() && y.is_finite()).then_some((x, y))
+    }
+
+    /// Normalised distorted coordinates of a published-image pixel.
+    #[inline]
+    pub fn normalise(&self, u: f64, v: f64) -> (f64, f64) {
+        ((u - self.cx) / self.fx, (v - self.cy) / self.fy)
+    }
+
+    /// The viewing ray through published-image pixel `(u, v)`.
+    #[inline]
+    pub fn ray(&self, u: f64, v: f64) -> Ray {
+        let (xd, yd) = self.normalise(u, v);
+        let und = match &self.distortion {
+            Distortion::RadialTangential(m) => m.undistort_from(xd, yd, self.guess(u, v)),
+            other => other.undistort(xd, yd),
+        };
+        Ray {
+            dir: DVec3::from_array(und.ray),
+            in_domain: und.in_domain,
+        }
+    }
+
+    /// True when the ray of a pixel depends on `u` through `x` only and on `v` through `y`
+    /// only, so dense encodings are separable.
+    pub fn is_pinhole(&self) -> bool {
+        matches!(self.distortion, Distortion::None)
+    }
+
+    /// Published image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// Effective intrinsics of the published image.
+    pub fn fx(&self) -> f64 {
+        self.fx
+    }
+    pub fn fy(&self) -> f64 {
+        self.fy
+    }
+    pub fn cx(&self) -> f64 {
+        self.cx
+    }
+    pub fn cy(&self) -> f64 {
+        self.cy
+    }
+    /// The distortion model as received, or "" when the pinhole path is used.
+    pub fn distortion_model(&self) -> &str {
+        &self.distortion_model
+    }
+    pub fn distortion_kind(&self) -> &Distortion {
+        &self.distortion
+    }
+}

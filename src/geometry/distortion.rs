@@ -1,0 +1,362 @@
+//! Lens distortion models and their exact inverses.
+//!
+//! OpenCV's radial-tangential (`plumb_bob`, `rational_polynomial`) and fisheye (`equidistant`)
+//! models map an ideal normalised point to a distorted one. We need the inverse. A fixed number
+//! of fixed-point iterations (what `cv::undistortPoints` does) is not exact for strong
+//! distortion, so we solve with safeguarded Newton iterations to machine precision.
+//!
+//! A strong barrel lens folds over: past some radius the distorted radius shrinks again, and
+//! distorted points beyond the fold's radius have no physical inverse (any "root" a solver finds
+//! there lies on the far, non-physical branch). Each model finds its fold once, at construction,
+//! and points beyond it are mapped to the fold's edge and reported as outside the model's domain.
+
+/// Largest undistorted radius (normalised units) searched for the fold of a radial-tangential
+/// lens: tan(89.4 deg). Beyond it the lens is treated as monotonic.
+const RADTAN_R_CAP: f64 = 100.0;
+/// Largest ray angle from the optical axis searched for the fold of a fisheye lens.
+const FISHEYE_THETA_CAP: f64 = std::f64::consts::PI;
+/// Newton stops when the residual of the distorted point is below this (normalised units).
+const NEWTON_TOL: f64 = 1e-15;
+const NEWTON_MAX_ITER: usize = 60;
+/// A solve counts as converged when its residual is below this.
+const CONVERGED_TOL: f64 = 1e-12;
+
+/// An undistorted point and whether it lies inside the model's invertible domain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Undistorted {
+    /// The ray, not normalised: `(x, y, 1)` for perspective models, unit length for fisheye.
+    pub ray: [f64; 3],
+    pub in_domain: bool,
+}
+
+/// OpenCV radial-tangential distortion: `k1 k2 p1 p2 k3 k4 k5 k6` (missing ones are zero).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadialTangential {
+    k: [f64; 8],
+    /// Undistorted radius of the fold (or `RADTAN_R_CAP`).
+    r_fold: f64,
+    /// Distorted radius at the fold, ignoring tangential terms.
+    rd_fold: f64,
+}
+
+impl RadialTangential {
+    /// Builds the model; `coeffs` holds up to 8 finite coefficients in OpenCV order.
+    pub fn new(coeffs: &[f64]) -> Self {
+        let mut k = [0.0; 8];
+        for (dst, src) in k.iter_mut().zip(coeffs) {
+            *dst = *src;
+        }
+        let mut model = Self {
+            k,
+            r_fold: RADTAN_R_CAP,
+            rd_fold: f64::INFINITY,
+        };
+        model.r_fold = find_fold(|r| model.radial_derivative(r), RADTAN_R_CAP);
+        model.rd_fold = model.r_fold * model.radial_factor(model.r_fold * model.r_fold).0;
+        if model.r_fold >= RADTAN_R_CAP && model.radial_derivative(RADTAN_R_CAP) > 0.0 {
+            model.rd_fold = f64::INFINITY;
+        }
+        model
+    }
+
+    /// Radial factor `(1 + k1 r2 + k2 r4 + k3 r6) / (1 + k4 r2 + k5 r4 + k6 r6)` and its
+    /// derivative with respect to `r2`.
+    #[inline]
+    fn radial_factor(&self, r2: f64) -> (f64, f64) {
+        let [k1, k2, _, _, k3, k4, k5, k6] = self.k;
+        let num = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+        let den = 1.0 + r2 * (k4 + r2 * (k5 + r2 * k6));
+        let dnum = k1 + r2 * (2.0 * k2 + r2 * 3.0 * k3);
+        let dden = k4 + r2 * (2.0 * k5 + r2 * 3.0 * k6);
+        let inv = 1.0 / den;
+        (num * inv, (dnum * den - num * dden) * inv * inv)
+    }
+
+    /// d/dr of the distorted radius `r * radial(r^2)`; non-positive at the fold, and negative
+    /// where the rational denominator has crossed zero.
+    fn radial_derivative(&self, r: f64) -> f64 {
+        let [_, _, _, _, _, k4, k5, k6] = self.k;
+        let r2 = r * r;
+        let den = 1.0 + r2 * (k4 + r2 * (k5 + r2 * k6));
+        if den <= 0.0 {
+            return -1.0;
+        }
+        let (f, df) = self.radial_factor(r2);
+        f + 2.0 * r2 * df
+    }
+
+    /// Distorts an ideal normalised point.
+    #[inline]
+    pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+        let [_, _, p1, p2, ..] = self.k;
+        let r2 = x * x + y * y;
+        let (f, _) = self.radial_factor(r2);
+        (
+            x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+            y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y,
+        )
+    }
+
+    /// Undistorts, starting Newton from `guess` (an ideal point near the answer), or from the
+    /// radial-only inverse when `guess` is `None`.
+    pub fn undistort_from(&self, xd: f64, yd: f64, guess: Option<(f64, f64)>) -> Undistorted {
+        let rd = (xd * xd + yd * yd).sqrt();
+        if rd == 0.0 {
+            return Undistorted {
+                ray: [0.0, 0.0, 1.0],
+                in_domain: true,
+            };
+        }
+        if rd >= self.rd_fold {
+            return self.clamped(xd, yd, rd);
+        }
+        let (mut x, mut y) = match guess {
+            Some(g) => g,
+            None => {
+                let r = solve_monotonic(
+                    |r| {
+                        let (f, df) = self.radial_factor(r * r);
+                        (r * f - rd, f + 2.0 * r * r * df)
+                    },
+                    rd,
+                    self.r_fold,
+                );
+                (xd * r / rd, yd * r / rd)
+            }
+        };
+        let [_, _, p1, p2, ..] = self.k;
+        let r_limit2 = self.r_fold * self.r_fold;
+        let mut residual = f64::INFINITY;
+        for _ in 0..NEWTON_MAX_ITER {
+            let r2 = x * x + y * y;
+            let (f, df) = self.radial_factor(r2);
+            let ex = x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd;
+            let ey = y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd;
+            residual = ex.abs().max(ey.abs());
+            if residual <= NEWTON_TOL {
+                break;
+            }
+            let j11 = f + 2.0 * x * x * df + 2.0 * p1 * y + 6.0 * p2 * x;
+            let j12 = 2.0 * x * y * df + 2.0 * p1 * x + 2.0 * p2 * y;
+            let j22 = f + 2.0 * y * y * df + 6.0 * p1 * y + 2.0 * p2 * x;
+            let det = j11 * j22 - j12 * j12;
+            if det == 0.0 || !det.is_finite() {
+                break;
+            }
+            let mut sx = (j22 * ex - j12 * ey) / det;
+            let mut sy = (j11 * ey - j12 * ex) / det;
+            // Stay on the physical branch: halve steps that would cross the fold.
+            let mut tries = 0;
+            while (x - sx).powi(2) + (y - sy).powi(2) > r_limit2 && tries < 60 {
+                sx *= 0.5;
+                sy *= 0.5;
+                tries += 1;
+            }
+            x -= sx;
+            y -= sy;
+        }
+        if residual <= CONVERGED_TOL && x.is_finite() && y.is_finite() {
+            Undistorted {
+                ray: [x, y, 1.0],
+                in_domain: true,
+            }
+        } else {
+            self.clamped(xd, yd, rd)
+        }
+    }
+
+    /// The point on the fold's edge in the direction of the distorted point.
+    fn clamped(&self, xd: f64, yd: f64, rd: f64) -> Undistorted {
+        let s = self.r_fold / rd;
+        Undistorted {
+            ray: [xd * s, yd * s, 1.0],
+            in_domain: false,
+        }
+    }
+
+    /// Undistorted radius at the fold (normalised units).
+    pub fn fold_radius(&self) -> f64 {
+        self.r_fold
+    }
+}
+
+/// OpenCV fisheye (equidistant) distortion: `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equidistant {
+    k: [f64; 4],
+    theta_fold: f64,
+    theta_d_fold: f64,
+}
+
+impl Equidistant {
+    pub fn new(coeffs: &[f64]) -> Self {
+        let mut k = [0.0; 4];
+        for (dst, src) in k.iter_mut().zip(coeffs) {
+            *dst = *src;
+        }
+        let mut model = Self {
+            k,
+            theta_fold: FISHEYE_THETA_CAP,
+            theta_d_fold: f64::INFINITY,
+        };
+        model.theta_fold = find_fold(|t| model.eval(t).1, FISHEYE_THETA_CAP);
+        model.theta_d_fold = model.eval(model.theta_fold).0;
+        model
+    }
+
+    /// `theta_d(theta)` and its derivative.
+    #[inline]
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let [k1, k2, k3, k4] = self.k;
+        let t2 = t * t;
+        let poly = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)));
+        let dpoly = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
+        (t * poly, dpoly)
+    }
+
+    /// Distorts a unit-sphere direction given by its angle from the axis; returns `theta_d`.
+    pub fn distort_angle(&self, theta: f64) -> f64 {
+        self.eval(theta).0
+    }
+
+    /// Undistorts a distorted normalised point into a unit ray; `Z = cos(theta)` so rays beyond
+    /// 90 degrees point backwards.
+    pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
+        let rd = (xd * xd + yd * yd).sqrt();
+        if rd == 0.0 {
+            return Undistorted {
+                ray: [0.0, 0.0, 1.0],
+                in_domain: true,
+            };
+        }
+        let in_domain = rd < self.theta_d_fold;
+        let theta = if in_domain {
+            solve_monotonic(
+                |t| {
+                    let (f, df) = self.eval(t);
+                    (f - rd, df)
+                },
+                rd,
+                self.theta_fold,
+            )
+        } else {
+            self.theta_fold
+        };
+        let (s, c) = theta.sin_cos();
+        Undistorted {
+            ray: [s * xd / rd, s * yd / rd, c],
+            in_domain,
+        }
+    }
+
+    pub fn fold_angle(&self) -> f64 {
+        self.theta_fold
+    }
+}
+
+/// A lens's distortion, chosen from `CameraInfo.distortion_model`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distortion {
+    /// No distortion: the ray is `(x, y, 1)`.
+    None,
+    RadialTangential(RadialTangential),
+    Equidistant(Equidistant),
+}
+
+impl Distortion {
+    pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
+        match self {
+            Distortion::None => Undistorted {
+                ray: [xd, yd, 1.0],
+                in_domain: true,
+            },
+            Distortion::RadialTangential(m) => m.undistort_from(xd, yd, None),
+            Distortion::Equidistant(m) => m.undistort(xd, yd),
+        }
+    }
+}
+
+/// First point in `(0, cap]` where `derivative` stops being positive, located by a scan and a
+/// bisection; `cap` when it stays positive.
+fn find_fold(derivative: impl Fn(f64) -> f64, cap: f64) -> f64 {
+    const STEPS: usize = 4096;
+    let mut lo = 0.0;
+    for i in 1..=STEPS {
+        // Denser near the axis, where real lenses fold.
+        let t = (i as f64 / STEPS as f64).powi(2) * cap;
+        let d = derivative(t);
+        if !(d > 0.0) {
+            let mut hi = t;
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if derivative(mid) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return lo;
+        }
+        lo = t;
+    }
+    cap
+}
+
+/// Root of an increasing function on `[0, hi]` by Newton's method kept inside a shrinking
+/// bracket (bisection when Newton would leave it). `f` returns value and derivative.
+fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, hi);
+    let mut t = start.clamp(lo, hi);
+    for _ in 0..200 {
+        let (v, dv) = f(t);
+        if v == 0.0 {
+            return t;
+        }
+        if v < 0.0 {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let mut next = t - v / dv;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - t).abs() <= 1e-17 * t.abs().max(1e-300) || hi - lo <= f64::EPSILON * hi {
+            return next;
+        }
+        t = next;
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn radtan_round_trip_strong_barrel() {
+        let m = RadialTangential::new(&[-0.4, 0.15, 0.001, -0.0005, -0.02]);
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let (xd, yd) = (i as f64 * 0.03, j as f64 * 0.03);
+                let u = m.undistort_from(xd, yd, None);
+                if u.in_domain {
+                    let (x, y) = m.distort(u.ray[0], u.ray[1]);
+                    assert!(
+                        (x - xd).abs() < 1e-12 && (y - yd).abs() < 1e-12,
+                        "{xd} {yd}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fisheye_beyond_ninety_degrees() {
+        let m = Equidistant::new(&[0.0, 0.0, 0.0, 0.0]);
+        let u = m.undistort(2.0, 0.0);
+        assert!(u.in_domain);
+        assert!(u.ray[2] < 0.0);
+        assert!((u.ray[0] - 2.0f64.sin()).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,8 @@
+//! kpe_node: intrinsics-aware positional encodings (KPE) of image crops, for ROS 2.
+//!
+//! The library is a sans-I/O core (`geometry`, `encoding`, `pipeline`, `msgs`, `config`)
+//! and thin adapters in `io`. See the README for the picture.
+
+pub mod encoding;
+pub mod geometry;
+pub mod msgs;
