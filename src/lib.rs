@@ -3,6 +3,8 @@
 //! The library is a sans-I/O core (`geometry`, `encoding`, `pipeline`, `msgs`, `config`)
 //! and thin adapters in `io`. See the README for the picture.
 
+pub mod commands;
+pub mod config;
 pub mod encoding;
 pub mod geometry;
 pub mod msgs;

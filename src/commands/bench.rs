@@ -1,0 +1,203 @@
+//! `kpe_node bench`: encoder throughput against this machine's memcpy, in the same run.
+//!
+//! Shared machines are noisy, so every figure is the best of several repetitions and the
+//! dense figures are reported as a ratio to memcpy over the same number of bytes.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use super::CmdResult;
+use crate::encoding::{DenseEncoder, EncodingParams, encode_sparse};
+use crate::geometry::{CameraModel, LensMode, PixelBox};
+use crate::msgs::sensor_msgs::CameraInfo;
+
+/// The KITTI colour camera; with `distorted`, the raw (unrectified) KITTI distortion.
+pub fn kitti_camera(distorted: bool) -> CameraInfo {
+    let (fx, cx, cy) = (721.5377, 609.5593, 172.854);
+    CameraInfo {
+        width: 1242,
+        height: 375,
+        distortion_model: "plumb_bob".into(),
+        d: if distorted {
+            vec![
+                -0.3691481,
+                0.1968681,
+                0.001353473,
+                0.0005677587,
+                -0.06770705,
+            ]
+        } else {
+            vec![0.0; 5]
+        },
+        k: [fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0],
+        p: [fx, 0.0, cx, 0.0, 0.0, fx, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        ..CameraInfo::default()
+    }
+}
+
+/// Deterministic boxes spread over a `w x h` image.
+pub fn bench_boxes(n: usize, w: f64, h: f64) -> Vec<PixelBox> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let (bw, bh) = (20.0 + next() * w * 0.3, 20.0 + next() * h * 0.3);
+            let (x0, y0) = (next() * (w - bw - 1.0), next() * (h - bh - 1.0));
+            PixelBox::from_corners(x0, y0, x0 + bw, y0 + bh)
+        })
+        .collect()
+}
+
+/// Best rate (units per second) of `reps` timed runs of at least `min` each; `f` returns the
+/// units it processed.
+fn best_rate(reps: usize, min: Duration, mut f: impl FnMut() -> u64) -> f64 {
+    let mut best = 0.0f64;
+    for _ in 0..reps {
+        let start = Instant::now();
+        let mut units = 0u64;
+        while start.elapsed() < min {
+            units += f();
+        }
+        best = best.max(units as f64 / start.elapsed().as_secs_f64());
+    }
+    best
+}
+
+#[derive(Serialize)]
+struct Report {
+    sparse_ns_per_roi: f64,
+    dense_bytes_per_s: f64,
+    dense_plumb_bob_bytes_per_s: f64,
+    memcpy_bytes_per_s: f64,
+    dense_vs_memcpy: f64,
+    dense_plumb_bob_vs_memcpy: f64,
+    dense_grid: [u32; 2],
+    rois_per_frame: usize,
+    frame_bytes: usize,
+    grids: Vec<GridReport>,
+}
+
+#[derive(Serialize)]
+struct GridReport {
+    grid: [u32; 2],
+    frame_bytes: usize,
+    dense_bytes_per_s: f64,
+    dense_plumb_bob_bytes_per_s: f64,
+    memcpy_bytes_per_s: f64,
+}
+
+const REPS: usize = 5;
+const MIN_TIME: Duration = Duration::from_millis(150);
+const ROIS_PER_FRAME: usize = 32;
+
+fn dense_rate(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    out: &mut [f32],
+) -> f64 {
+    let mut enc = DenseEncoder::new();
+    let per = params.dense_len();
+    best_rate(REPS, MIN_TIME, || {
+        for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(per)) {
+            // Sizes are fixed above; an error here would be a bug in the bench itself.
+            if enc.encode(model, b, params, chunk).is_err() {
+                return 0;
+            }
+        }
+        black_box(&mut *out);
+        (out.len() * 4) as u64
+    })
+}
+
+fn memcpy_rate(len: usize) -> f64 {
+    let src = vec![1.5f32; len];
+    let mut dst = vec![0.0f32; len];
+    best_rate(REPS, MIN_TIME, || {
+        dst.copy_from_slice(black_box(&src));
+        black_box(&mut dst);
+        (len * 4) as u64
+    })
+}
+
+fn grid(pin: &CameraModel, dist: &CameraModel, boxes: &[PixelBox], g: u32) -> GridReport {
+    let mut params = EncodingParams::default();
+    params.dense.height = g;
+    params.dense.width = g;
+    let len = params.dense_len() * boxes.len();
+    let mut out = vec![0.0f32; len];
+    GridReport {
+        grid: [g, g],
+        frame_bytes: len * 4,
+        memcpy_bytes_per_s: memcpy_rate(len),
+        dense_bytes_per_s: dense_rate(pin, boxes, &params, &mut out),
+        dense_plumb_bob_bytes_per_s: dense_rate(dist, boxes, &params, &mut out),
+    }
+}
+
+pub fn run(json: bool) -> CmdResult {
+    let pin = CameraModel::new(&kitti_camera(false), LensMode::Auto, false)?;
+    let dist = CameraModel::new(&kitti_camera(true), LensMode::Auto, false)?;
+    let boxes = bench_boxes(1024, 1242.0, 375.0);
+    let params = EncodingParams::default();
+
+    let mut angles = [0.0f32; 10];
+    let mut sparse = vec![0.0f32; params.sparse_len()];
+    let rois_per_s = best_rate(REPS, MIN_TIME, || {
+        for b in &boxes {
+            let r = encode_sparse(&pin, black_box(b), &params, &mut angles, &mut sparse);
+            black_box((&r, &angles, &sparse));
+        }
+        boxes.len() as u64
+    });
+
+    let frame = &boxes[..ROIS_PER_FRAME];
+    let grids: Vec<GridReport> = [32, 64]
+        .iter()
+        .map(|g| grid(&pin, &dist, frame, *g))
+        .collect();
+    let g32 = &grids[0];
+    let report = Report {
+        sparse_ns_per_roi: 1e9 / rois_per_s,
+        dense_bytes_per_s: g32.dense_bytes_per_s,
+        dense_plumb_bob_bytes_per_s: g32.dense_plumb_bob_bytes_per_s,
+        memcpy_bytes_per_s: g32.memcpy_bytes_per_s,
+        dense_vs_memcpy: g32.dense_bytes_per_s / g32.memcpy_bytes_per_s,
+        dense_plumb_bob_vs_memcpy: g32.dense_plumb_bob_bytes_per_s / g32.memcpy_bytes_per_s,
+        dense_grid: [32, 32],
+        rois_per_frame: ROIS_PER_FRAME,
+        frame_bytes: g32.frame_bytes,
+        grids,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "sparse KPE (L=4, pinhole):   {:8.1} ns per ROI",
+            report.sparse_ns_per_roi
+        );
+        for g in &report.grids {
+            let gb = |x: f64| x / 1e9;
+            println!(
+                "dense {}x{} ({} ROIs, {} KiB): pinhole {:6.2} GB/s ({:.2}x memcpy), plumb_bob {:6.2} GB/s ({:.2}x), memcpy {:6.2} GB/s",
+                g.grid[0],
+                g.grid[1],
+                ROIS_PER_FRAME,
+                g.frame_bytes / 1024,
+                gb(g.dense_bytes_per_s),
+                g.dense_bytes_per_s / g.memcpy_bytes_per_s,
+                gb(g.dense_plumb_bob_bytes_per_s),
+                g.dense_plumb_bob_bytes_per_s / g.memcpy_bytes_per_s,
+                gb(g.memcpy_bytes_per_s)
+            );
+        }
+    }
+    Ok(())
+}
