@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 
 use super::CmdResult;
-use crate::encoding::{DenseEncoder, EncodingParams, encode_sparse};
+use crate::encoding::{DenseEncoder, EncodingParams, encode_sparse_batch};
 use crate::geometry::{CameraModel, LensMode, PixelBox};
 use crate::msgs::sensor_msgs::CameraInfo;
 
@@ -148,14 +148,15 @@ pub fn run(json: bool) -> CmdResult {
     let boxes = bench_boxes(1024, 1242.0, 375.0);
     let params = EncodingParams::default();
 
-    let mut angles = [0.0f32; 10];
-    let mut sparse = vec![0.0f32; params.sparse_len()];
+    // Frames of 30 boxes, as in the replay benchmark.
+    let mut angles = vec![0.0f32; 10 * 30];
+    let mut sparse = vec![0.0f32; params.sparse_len() * 30];
     let rois_per_s = best_rate(REPS, MIN_TIME, || {
-        for b in &boxes {
-            let r = encode_sparse(&pin, black_box(b), &params, &mut angles, &mut sparse);
+        for frame in boxes.chunks_exact(30) {
+            let r = encode_sparse_batch(&pin, black_box(frame), &params, &mut angles, &mut sparse);
             black_box((&r, &angles, &sparse));
         }
-        boxes.len() as u64
+        (boxes.len() / 30 * 30) as u64
     });
 
     let frame = &boxes[..ROIS_PER_FRAME];

@@ -1,52 +1,257 @@
 //! Sparse encodings: the centre and four corners of a box (SPEC §3).
+//!
+//! The ten angle slots `[tx_c, ty_c, tx_1, ty_1, ..., tx_4, ty_4]` are held as plain arrays
+//! (sines, cosines, angles) so the ladder and the stores vectorise; for a pinhole camera only
+//! six of them are distinct (three columns, three rows) and only those are evaluated.
 
-use super::fast_atan::atan2;
-use super::sinusoids::{SinCos, ladder};
+use super::fast_atan::{atan_unit, atan_unit_f32, atan2};
 use super::{EncodeStats, EncodingKind, EncodingParams, OutputLenError, SparsePoints, check_len};
 use crate::geometry::{CameraModel, PixelBox};
 
-const ZERO: SinCos = SinCos { sin: 0.0, cos: 1.0 };
-
-/// First-rung sinusoids and angles of the 10 angle slots `[tx_c, ty_c, tx_1, ty_1, ...]`.
+/// Sines, cosines and angles of the ten slots.
 struct Slots {
-    first: [SinCos; 10],
-    angles: [f64; 10],
+    sin: [f64; 10],
+    cos: [f64; 10],
+    angle: [f64; 10],
     stats: EncodeStats,
 }
 
+/// Which of the three distinct columns (rows) each point uses: centre, x0/y0, x1/y1.
+const X_OF_POINT: [usize; 5] = [0, 1, 1, 2, 2];
+const Y_OF_POINT: [usize; 5] = [0, 1, 2, 1, 2];
+
 fn angle_slots(model: &CameraModel, b: &PixelBox) -> Slots {
-    let pts = b.sparse_points();
     let mut s = Slots {
-        first: [ZERO; 10],
-        angles: [0.0; 10],
+        sin: [0.0; 10],
+        cos: [0.0; 10],
+        angle: [0.0; 10],
         stats: EncodeStats::default(),
     };
     if model.is_pinhole() {
-        // Three distinct columns and three distinct rows: six angles, not ten.
-        let xs = [pts[0].0, b.x_min, b.x_max].map(|u| model.normalise(u, 0.0).0);
-        let ys = [pts[0].1, b.y_min, b.y_max].map(|v| model.normalise(0.0, v).1);
-        let xi = [0usize, 1, 1, 2, 2];
-        let yi = [0usize, 1, 2, 1, 2];
-        let ax = xs.map(|t| (SinCos::of_slope(t), atan2(t, 1.0)));
-        let ay = ys.map(|t| (SinCos::of_slope(t), atan2(t, 1.0)));
-        for p in 0..5 {
-            (s.first[2 * p], s.angles[2 * p]) = ax[xi[p]];
-            (s.first[2 * p + 1], s.angles[2 * p + 1]) = ay[yi[p]];
-        }
+        let mut t = [0.0; 6];
+        pinhole_slopes(model, b, &mut t);
+        let mut sin = [0.0; 6];
+        let mut cos = [0.0; 6];
+        let mut ang = [0.0; 6];
+        slope_sinusoids(&t, &mut sin, &mut cos, &mut ang);
+        gather_pinhole(&sin, &cos, &ang, &mut s);
     } else {
-        for (p, &(u, v)) in pts.iter().enumerate() {
+        for (p, &(u, v)) in b.sparse_points().iter().enumerate() {
             let ray = model.ray(u, v);
             if !ray.in_domain {
                 s.stats.points_beyond_fold += 1;
             }
             let d = ray.dir;
-            s.first[2 * p] = SinCos::of_direction(d.x, d.z);
-            s.first[2 * p + 1] = SinCos::of_direction(d.y, d.z);
-            s.angles[2 * p] = atan2(d.x, d.z);
-            s.angles[2 * p + 1] = atan2(d.y, d.z);
+            let nx = (d.x * d.x + d.z * d.z).sqrt();
+            let ny = (d.y * d.y + d.z * d.z).sqrt();
+            s.sin[2 * p] = d.x / nx;
+            s.cos[2 * p] = d.z / nx;
+            s.sin[2 * p + 1] = d.y / ny;
+            s.cos[2 * p + 1] = d.z / ny;
+            s.angle[2 * p] = atan2(d.x, d.z);
+            s.angle[2 * p + 1] = atan2(d.y, d.z);
         }
     }
     s
+}
+
+/// The six distinct slopes `(u - cx) / fx` (centre, x0, x1) and `(v - cy) / fy` of a box.
+#[inline(always)]
+fn pinhole_slopes(model: &CameraModel, b: &PixelBox, t: &mut [f64]) {
+    // Multiplying by the reciprocal focal length (one rounding more than dividing, 1e-16
+    // relative) keeps the divider free for the square roots.
+    let (ix, iy, cx, cy) = (model.inv_fx(), model.inv_fy(), model.cx(), model.cy());
+    t.copy_from_slice(&[
+        ((b.x_min + b.x_max) * 0.5 - cx) * ix,
+        (b.x_min - cx) * ix,
+        (b.x_max - cx) * ix,
+        ((b.y_min + b.y_max) * 0.5 - cy) * iy,
+        (b.y_min - cy) * iy,
+        (b.y_max - cy) * iy,
+    ]);
+}
+
+/// `sin`, `cos` and the angle of `atan(t)` for many slopes, with one square root and one
+/// division each: with `r = sqrt(1 + t^2)`, `cos = 1/r`, `sin = t/r`, and the angle is
+/// `2 atan(t / (1 + r))`, whose argument stays inside (-1, 1) so no range reduction is needed.
+#[inline(always)]
+fn slope_sinusoids(t: &[f64], sin: &mut [f64], cos: &mut [f64], ang: &mut [f64]) {
+    for (((t, s), c), a) in t
+        .iter()
+        .zip(sin.iter_mut())
+        .zip(cos.iter_mut())
+        .zip(ang.iter_mut())
+    {
+        let r = (1.0 + t * t).sqrt();
+        let inv = 1.0 / (r * (1.0 + r));
+        *c = (1.0 + r) * inv;
+        *s = t * *c;
+        *a = 2.0 * atan_unit(t * r * inv);
+    }
+}
+
+fn gather_pinhole(sin: &[f64], cos: &[f64], ang: &[f64], s: &mut Slots) {
+    for p in 0..5 {
+        let (xi, yi) = (X_OF_POINT[p], 3 + Y_OF_POINT[p]);
+        s.sin[2 * p] = sin[xi];
+        s.cos[2 * p] = cos[xi];
+        s.angle[2 * p] = ang[xi];
+        s.sin[2 * p + 1] = sin[yi];
+        s.cos[2 * p + 1] = cos[yi];
+        s.angle[2 * p + 1] = ang[yi];
+    }
+}
+
+/// ROIs per batch of the pinhole fast path: enough independent work to fill the pipeline.
+const BATCH: usize = 8;
+const N: usize = 6 * BATCH;
+
+/// Encodes many boxes: `angles` holds 10 values per box and `sparse` (empty, or
+/// `params.sparse_len()` per box) the sparse encodings, in box order.
+///
+/// For pinhole KPE a batch of boxes runs as structure-of-arrays loops over the six distinct
+/// slopes of each box (three columns, three rows): square root, division, angle and the
+/// double-angle ladder vectorise across boxes, and each rung is stored as (sin, cos) pairs.
+/// The angle output uses an f32 polynomial (within 2.5e-7 rad); the sinusoids stay f64.
+pub fn encode_sparse_batch(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    angles: &mut [f32],
+    sparse: &mut [f32],
+) -> Result<EncodeStats, OutputLenError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { sparse_batch_avx2(model, boxes, params, angles, sparse) };
+    }
+    sparse_batch(model, boxes, params, angles, sparse)
+}
+
+/// The same code compiled for AVX2 (wider vectors, same IEEE operations: Rust never fuses
+/// multiply-adds on its own, so results are bit-identical to the portable build).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sparse_batch_avx2(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    angles: &mut [f32],
+    sparse: &mut [f32],
+) -> Result<EncodeStats, OutputLenError> {
+    sparse_batch(model, boxes, params, angles, sparse)
+}
+
+#[inline(always)]
+fn sparse_batch(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    angles: &mut [f32],
+    sparse: &mut [f32],
+) -> Result<EncodeStats, OutputLenError> {
+    let len = params.sparse_len();
+    check_len(angles, 10 * boxes.len())?;
+    if !sparse.is_empty() {
+        check_len(sparse, len * boxes.len())?;
+    }
+    let mut stats = EncodeStats::default();
+    if !(model.is_pinhole() && params.kind == EncodingKind::Kpe) {
+        for (i, b) in boxes.iter().enumerate() {
+            let sp = if sparse.is_empty() {
+                &mut [][..]
+            } else {
+                &mut sparse[i * len..][..len]
+            };
+            stats.add(encode_sparse(
+                model,
+                b,
+                params,
+                &mut angles[i * 10..][..10],
+                sp,
+            )?);
+        }
+        return Ok(stats);
+    }
+    let corners = params.sparse_points == SparsePoints::CenterCorners;
+    let l = params.num_frequencies as usize;
+    let mut t = [0.0f64; N];
+    let mut sin = [0.0f64; N];
+    // (unused lanes of a short last batch compute on zeros)
+    let mut cos = [0.0f64; N];
+    let mut q = [0.0f32; N];
+    let mut angle_chunks = angles.chunks_exact_mut(10);
+    let want_sparse = !sparse.is_empty();
+    let mut sparse_chunks = sparse.chunks_exact_mut(len.max(1));
+    for group in boxes.chunks(BATCH) {
+        for (b, tt) in group.iter().zip(t.chunks_exact_mut(6)) {
+            pinhole_slopes(model, b, tt);
+        }
+        for i in 0..N {
+            // The angle in f32 (its output type): r = sqrt(1 + t^2), angle = 2 atan(t / (1 + r)).
+            let t32 = t[i] as f32;
+            let r32 = (1.0 + t32 * t32).sqrt();
+            q[i] = t32 / (1.0 + r32);
+            // cos(atan t) = 1/r in f64: the f32 reciprocal refined by two Newton steps for
+            // 1/sqrt(x), each squaring the relative error (1e-7 -> 1e-14 -> f64 rounding).
+            let x = 1.0 + t[i] * t[i];
+            let mut h = f64::from(1.0 / r32);
+            h *= 1.5 - 0.5 * x * h * h;
+            h *= 1.5 - 0.5 * x * h * h;
+            cos[i] = h;
+            sin[i] = t[i] * h;
+        }
+        for (qa, ang) in q
+            .chunks_exact(6)
+            .zip(angle_chunks.by_ref())
+            .take(group.len())
+        {
+            let a: [f32; 6] = [0, 1, 2, 3, 4, 5].map(|i| 2.0 * atan_unit_f32(qa[i]));
+            ang.copy_from_slice(&[a[0], a[3], a[1], a[4], a[1], a[5], a[2], a[4], a[2], a[5]]);
+        }
+        if !want_sparse {
+            continue;
+        }
+        for (r, out) in (0..group.len()).zip(sparse_chunks.by_ref()) {
+            let lane = 6 * r;
+            let mut sv: [f64; 6] = [0.0; 6];
+            let mut cv: [f64; 6] = [0.0; 6];
+            sv.copy_from_slice(&sin[lane..lane + 6]);
+            cv.copy_from_slice(&cos[lane..lane + 6]);
+            write_pinhole_rungs(&mut sv, &mut cv, l, corners, out);
+        }
+    }
+    Ok(stats)
+}
+
+/// The ladder of one pinhole box's six distinct slopes `[xc, x0, x1, yc, y0, y1]`, kept in
+/// registers, written rung by rung as the paper's layout.
+#[inline(always)]
+fn write_pinhole_rungs(
+    sv: &mut [f64; 6],
+    cv: &mut [f64; 6],
+    l: usize,
+    corners: bool,
+    out: &mut [f32],
+) {
+    let (center_out, corner_out) = out.split_at_mut(4 * l);
+    let mut corner_rungs = corner_out.chunks_exact_mut(16);
+    for center in center_out.chunks_exact_mut(4) {
+        let p = |i: usize| [sv[i] as f32, cv[i] as f32];
+        let [xc, x0, x1, yc, y0, y1] = [p(0), p(1), p(2), p(3), p(4), p(5)];
+        center.copy_from_slice(&[xc[0], xc[1], yc[0], yc[1]]);
+        if corners && let Some(rung) = corner_rungs.next() {
+            rung.copy_from_slice(&[
+                x0[0], x0[1], y0[0], y0[1], x0[0], x0[1], y1[0], y1[1], x1[0], x1[1], y0[0], y0[1],
+                x1[0], x1[1], y1[0], y1[1],
+            ]);
+        }
+        for i in 0..6 {
+            let (s, c) = (sv[i], cv[i]);
+            sv[i] = 2.0 * s * c;
+            cv[i] = (c - s) * (c + s);
+        }
+    }
 }
 
 /// Writes the 10 angles `theta_x, theta_y` of centre and corners into `angles`.
@@ -71,32 +276,38 @@ pub fn encode_sparse(
     if !sparse.is_empty() {
         check_len(sparse, params.sparse_len())?;
     }
-    let slots = angle_slots(model, b);
-    for (dst, a) in angles.iter_mut().zip(slots.angles) {
+    let mut slots = angle_slots(model, b);
+    let _ = &mut slots;
+    for (dst, a) in angles.iter_mut().zip(slots.angle) {
         *dst = a as f32;
     }
     if sparse.is_empty() {
         return Ok(slots.stats);
     }
-    let n_slots = match params.sparse_points {
-        SparsePoints::CenterCorners => 10,
-        SparsePoints::Center => 2,
-    };
+    let corners = params.sparse_points == SparsePoints::CenterCorners;
+    let n_points = if corners { 5 } else { 1 };
     match params.kind {
-        EncodingKind::Kpe => write_sinusoids(&slots.first[..n_slots], params, sparse),
+        EncodingKind::Kpe => write_sinusoids(&slots.sin, &slots.cos, params, corners, sparse),
         EncodingKind::ImageLocation => {
             let (w, h) = (f64::from(model.width()), f64::from(model.height()));
-            let mut first = [ZERO; 10];
-            for (p, &(u, v)) in b.sparse_points().iter().take(n_slots / 2).enumerate() {
-                first[2 * p] = SinCos::of_angle(image_coord(u, w));
-                first[2 * p + 1] = SinCos::of_angle(image_coord(v, h));
+            for (p, &(u, v)) in b.sparse_points().iter().enumerate() {
+                (slots.sin[2 * p], slots.cos[2 * p]) = image_coord(u, w).sin_cos();
+                (slots.sin[2 * p + 1], slots.cos[2 * p + 1]) = image_coord(v, h).sin_cos();
             }
-            write_sinusoids(&first[..n_slots], params, sparse);
+            write_sinusoids(&slots.sin, &slots.cos, params, corners, sparse);
         }
         EncodingKind::Ray => {
-            for (p, &(u, v)) in b.sparse_points().iter().take(n_slots / 2).enumerate() {
+            for (p, (&(u, v), dst)) in b
+                .sparse_points()
+                .iter()
+                .zip(sparse.chunks_exact_mut(3))
+                .enumerate()
+            {
+                if p >= n_points {
+                    break;
+                }
                 let d = model.ray(u, v).dir.normalize();
-                sparse[3 * p..3 * p + 3].copy_from_slice(&[d.x as f32, d.y as f32, d.z as f32]);
+                dst.copy_from_slice(&[d.x as f32, d.y as f32, d.z as f32]);
             }
         }
         EncodingKind::Camconv => {}
@@ -114,18 +325,41 @@ pub(super) fn image_coord(u: f64, size: f64) -> f64 {
     }
 }
 
-/// `sinusoids(slots[0..2]) ++ sinusoids(slots[2..])` in the paper's order.
-fn write_sinusoids(first: &[SinCos], params: &EncodingParams, out: &mut [f32]) {
+/// `sinusoids(slots[0..2]) ++ sinusoids(slots[2..10])` in the paper's order: rung k of the
+/// centre is `out[4k..4k+4]`, of the corners `out[4L + 16k..][..16]`.
+///
+/// The slots are kept interleaved, `[s0, c0, s1, c1, ...]`, which is exactly the order of the
+/// output within a rung, so each rung is two contiguous f64-to-f32 conversions.
+#[inline(always)]
+fn write_sinusoids(
+    sin: &[f64; 10],
+    cos: &[f64; 10],
+    params: &EncodingParams,
+    corners: bool,
+    out: &mut [f32],
+) {
     let l = params.num_frequencies as usize;
-    let mut rungs = [ZERO; 16];
-    for (n, f) in first.iter().enumerate() {
-        ladder(*f, &mut rungs[..l]);
-        // Block 1 holds the centre's two slots (4 values per rung), block 2 the corners' eight.
-        let (base, per_rung, j) = if n < 2 { (0, 4, n) } else { (4 * l, 16, n - 2) };
-        for (k, r) in rungs[..l].iter().enumerate() {
-            let i = base + k * per_rung + 2 * j;
-            out[i] = r.sin as f32;
-            out[i + 1] = r.cos as f32;
+    let mut v = [0.0f64; 20];
+    for j in 0..10 {
+        v[2 * j] = sin[j];
+        v[2 * j + 1] = cos[j];
+    }
+    let (center_out, corner_out) = out.split_at_mut(4 * l);
+    let mut corner_rungs = corner_out.chunks_exact_mut(16);
+    for center_rung in center_out.chunks_exact_mut(4) {
+        for (d, s) in center_rung.iter_mut().zip(&v[..4]) {
+            *d = *s as f32;
+        }
+        if corners && let Some(rung) = corner_rungs.next() {
+            for (d, s) in rung.iter_mut().zip(&v[4..]) {
+                *d = *s as f32;
+            }
+        }
+        // Double-angle step to the next frequency.
+        for pair in v.chunks_exact_mut(2) {
+            let (s, c) = (pair[0], pair[1]);
+            pair[0] = 2.0 * s * c;
+            pair[1] = (c - s) * (c + s);
         }
     }
 }

@@ -267,6 +267,15 @@ impl CameraModel {
     pub fn fy(&self) -> f64 {
         self.fy
     }
+    /// `1 / fx` and `1 / fy`, for hot loops.
+    #[inline]
+    pub fn inv_fx(&self) -> f64 {
+        1.0 / self.fx
+    }
+    #[inline]
+    pub fn inv_fy(&self) -> f64 {
+        1.0 / self.fy
+    }
     pub fn cx(&self) -> f64 {
         self.cx
     }

@@ -15,9 +15,10 @@
 const RADTAN_R_CAP: f64 = 100.0;
 /// Largest ray angle from the optical axis searched for the fold of a fisheye lens.
 const FISHEYE_THETA_CAP: f64 = std::f64::consts::PI;
-/// Newton stops when the residual of the distorted point is below this (normalised units).
-const NEWTON_TOL: f64 = 1e-15;
-const NEWTON_MAX_ITER: usize = 60;
+/// Newton stops when the residual of the distorted point is below this (normalised units),
+/// or when its step no longer changes the point: f64 rounding keeps residuals near 1e-16.
+const NEWTON_TOL: f64 = 1e-14;
+const NEWTON_MAX_ITER: usize = 30;
 /// A solve counts as converged when its residual is below this.
 const CONVERGED_TOL: f64 = 1e-12;
 
@@ -154,6 +155,14 @@ impl RadialTangential {
             }
             x -= sx;
             y -= sy;
+            if sx.abs().max(sy.abs()) <= 1e-16 * (1.0 + x.abs().max(y.abs())) {
+                let r2 = x * x + y * y;
+                let (f, _) = self.radial_factor(r2);
+                let ex = x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd;
+                let ey = y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd;
+                residual = ex.abs().max(ey.abs());
+                break;
+            }
         }
         if residual <= CONVERGED_TOL && x.is_finite() && y.is_finite() {
             Undistorted {
