@@ -8,7 +8,7 @@
 use super::sinusoids::{SinCos, ladder};
 use super::sparse::image_coord;
 use super::{DenseLayout, EncodeStats, EncodingKind, EncodingParams, OutputLenError, check_len};
-use crate::geometry::{CameraModel, PixelBox};
+use crate::geometry::{CameraModel, PixelBox, RayRows};
 
 const ZERO: SinCos = SinCos { sin: 0.0, cos: 1.0 };
 
@@ -19,8 +19,13 @@ pub struct DenseEncoder {
     cols: Vec<f32>,
     /// Per row: the row-dependent channel values.
     rows: Vec<f32>,
-    /// One grid point's channel values (non-separable path).
-    point: Vec<f32>,
+    /// Sample columns of the box, and per-row rays and sinusoids (non-separable path).
+    us: Vec<f64>,
+    rays: RayRows,
+    sx: Vec<f64>,
+    cx: Vec<f64>,
+    sy: Vec<f64>,
+    cy: Vec<f64>,
 }
 
 /// Sample positions of a grid axis over `[lo, hi]` with `n` samples.
@@ -50,6 +55,35 @@ impl DenseEncoder {
         params: &EncodingParams,
         out: &mut [f32],
     ) -> Result<EncodeStats, OutputLenError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.encode_avx2(model, b, params, out) };
+        }
+        self.encode_impl(model, b, params, out)
+    }
+
+    /// The same code compiled for AVX2; bit-identical results (no fused multiply-adds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn encode_avx2(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        params: &EncodingParams,
+        out: &mut [f32],
+    ) -> Result<EncodeStats, OutputLenError> {
+        self.encode_impl(model, b, params, out)
+    }
+
+    #[inline(always)]
+    fn encode_impl(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        params: &EncodingParams,
+        out: &mut [f32],
+    ) -> Result<EncodeStats, OutputLenError> {
         check_len(out, params.dense_len())?;
         let separable = match params.kind {
             EncodingKind::Kpe => model.is_pinhole(),
@@ -64,6 +98,7 @@ impl DenseEncoder {
         }
     }
 
+    #[inline(always)]
     fn separable(
         &mut self,
         model: &CameraModel,
@@ -137,6 +172,9 @@ impl DenseEncoder {
         }
     }
 
+    /// Row by row: the rays of a row in one call (vectorised Newton for radial-tangential
+    /// lenses), then each rung of the ladder over the whole row, stored as channel rows.
+    #[inline(always)]
     fn pointwise(
         &mut self,
         model: &CameraModel,
@@ -150,43 +188,53 @@ impl DenseEncoder {
         let plane = h * w;
         let l = p.num_frequencies as usize;
         let mut stats = EncodeStats::default();
-        let mut rx = [ZERO; 16];
-        let mut ry = [ZERO; 16];
-        self.point.resize(c, 0.0);
-        for i in 0..d.height {
-            let v = sample(b.y_min, b.y_max, d.height, i, d.align_corners);
-            for j in 0..d.width {
-                let u = sample(b.x_min, b.x_max, d.width, j, d.align_corners);
-                let ray = model.ray(u, v);
-                if !ray.in_domain {
-                    stats.points_beyond_fold += 1;
+        self.us.clear();
+        self.us
+            .extend((0..d.width).map(|j| sample(b.x_min, b.x_max, d.width, j, d.align_corners)));
+        for v in [&mut self.sx, &mut self.cx, &mut self.sy, &mut self.cy] {
+            v.resize(w, 0.0);
+        }
+        for i in 0..h {
+            let v = sample(b.y_min, b.y_max, d.height, i as u32, d.align_corners);
+            stats.points_beyond_fold += model.rays_row(&self.us, v, &mut self.rays);
+            let r = &self.rays;
+            let (sx, cx, sy, cy) = (&mut self.sx, &mut self.cx, &mut self.sy, &mut self.cy);
+            if p.kind == EncodingKind::Ray {
+                for ((((x, y), z), (sx, sy)), cx) in
+                    r.x.iter()
+                        .zip(&r.y)
+                        .zip(&r.z)
+                        .zip(sx.iter_mut().zip(sy.iter_mut()))
+                        .zip(cx.iter_mut())
+                {
+                    let inv = 1.0 / (x * x + y * y + z * z).sqrt();
+                    (*sx, *sy, *cx) = (x * inv, y * inv, z * inv);
                 }
-                let dir = ray.dir;
-                let vals = &mut self.point;
-                match p.kind {
-                    EncodingKind::Ray => {
-                        let n = dir.normalize();
-                        vals.copy_from_slice(&[n.x as f32, n.y as f32, n.z as f32]);
-                    }
-                    _ => {
-                        ladder(SinCos::of_direction(dir.x, dir.z), &mut rx[..l]);
-                        ladder(SinCos::of_direction(dir.y, dir.z), &mut ry[..l]);
-                        for k in 0..l {
-                            vals[4 * k] = rx[k].sin as f32;
-                            vals[4 * k + 1] = rx[k].cos as f32;
-                            vals[4 * k + 2] = ry[k].sin as f32;
-                            vals[4 * k + 3] = ry[k].cos as f32;
-                        }
-                    }
+                for (ch, src) in [&*sx, &*sy, &*cx].into_iter().enumerate() {
+                    store_channel(out, d.layout, c, plane, w, i, ch, src);
                 }
-                let idx = i as usize * w + j as usize;
-                match d.layout {
-                    DenseLayout::Hwc => out[idx * c..][..c].copy_from_slice(vals),
-                    DenseLayout::Chw => {
-                        for (ch, val) in vals.iter().enumerate() {
-                            out[ch * plane + idx] = *val;
-                        }
-                    }
+                continue;
+            }
+            for ((((x, y), z), (sx, cx)), (sy, cy)) in
+                r.x.iter()
+                    .zip(&r.y)
+                    .zip(&r.z)
+                    .zip(sx.iter_mut().zip(cx.iter_mut()))
+                    .zip(sy.iter_mut().zip(cy.iter_mut()))
+            {
+                let ix = 1.0 / (x * x + z * z).sqrt();
+                let iy = 1.0 / (y * y + z * z).sqrt();
+                (*sx, *cx) = (x * ix, z * ix);
+                (*sy, *cy) = (y * iy, z * iy);
+            }
+            for k in 0..l {
+                store_channel(out, d.layout, c, plane, w, i, 4 * k, sx);
+                store_channel(out, d.layout, c, plane, w, i, 4 * k + 1, cx);
+                store_channel(out, d.layout, c, plane, w, i, 4 * k + 2, sy);
+                store_channel(out, d.layout, c, plane, w, i, 4 * k + 3, cy);
+                if k + 1 < l {
+                    double_angles(sx, cx);
+                    double_angles(sy, cy);
                 }
             }
         }
@@ -194,8 +242,46 @@ impl DenseEncoder {
     }
 }
 
+/// `(sin a, cos a) -> (sin 2a, cos 2a)` over a row.
+#[inline(always)]
+fn double_angles(s: &mut [f64], c: &mut [f64]) {
+    for (s, c) in s.iter_mut().zip(c.iter_mut()) {
+        let (a, b) = (*s, *c);
+        *s = 2.0 * a * b;
+        *c = (b - a) * (b + a);
+    }
+}
+
+/// Stores one channel of grid row `i` (values per column in `src`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn store_channel(
+    out: &mut [f32],
+    layout: DenseLayout,
+    c: usize,
+    plane: usize,
+    w: usize,
+    i: usize,
+    ch: usize,
+    src: &[f64],
+) {
+    match layout {
+        DenseLayout::Chw => {
+            for (d, s) in out[ch * plane + i * w..][..w].iter_mut().zip(src) {
+                *d = *s as f32;
+            }
+        }
+        DenseLayout::Hwc => {
+            for (px, s) in out[i * w * c..][..w * c].chunks_exact_mut(c).zip(src) {
+                px[ch] = *s as f32;
+            }
+        }
+    }
+}
+
 /// Appends the values of the channels that depend on one axis coordinate `t` (a column's `u`
 /// for axis 0, a row's `v` for axis 1), in channel order.
+#[inline(always)]
 fn axis_values(model: &CameraModel, p: &EncodingParams, t: f64, axis: usize, dst: &mut Vec<f32>) {
     let l = p.num_frequencies as usize;
     let (size, f, c) = if axis == 0 {

@@ -63,6 +63,32 @@ impl Ray {
     }
 }
 
+/// Scratch and results of [`CameraModel::rays_row`], reused across rows and frames.
+#[derive(Debug, Clone, Default)]
+pub struct RayRows {
+    xd: Vec<f64>,
+    yd: Vec<f64>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub in_domain: Vec<bool>,
+}
+
+impl RayRows {
+    fn resize(&mut self, n: usize) {
+        for v in [
+            &mut self.xd,
+            &mut self.yd,
+            &mut self.x,
+            &mut self.y,
+            &mut self.z,
+        ] {
+            v.resize(n, 0.0);
+        }
+        self.in_domain.resize(n, true);
+    }
+}
+
 /// Stride in published pixels of the table of undistorted points that seeds Newton's method.
 const GUESS_STRIDE: f64 = 16.0;
 
@@ -207,6 +233,7 @@ impl CameraModel {
     }
 
     /// Bilinear interpolation in the guess table, when the four nodes around `(u, v)` exist.
+    #[inline(always)]
     fn guess(&self, u: f64, v: f64) -> Option<(f64, f64)> {
         let g = &self.guess;
         let (fu, fv) = (u / GUESS_STRIDE, v / GUESS_STRIDE);
@@ -227,6 +254,55 @@ impl CameraModel {
         (x.is_finite() && y.is_finite()).then_some((x, y))
     }
 
+    /// Newton starts for a row: the two table rows around `v` are blended once, then each
+    /// pixel interpolates along the blended row. Pixels without table support start at their
+    /// distorted position.
+    #[inline(always)]
+    fn guess_row(&self, us: &[f64], v: f64, xd: &[f64], yd: &[f64], x: &mut [f64], y: &mut [f64]) {
+        let g = &self.guess;
+        let fv = v / GUESS_STRIDE;
+        let r = fv.floor();
+        let usable = fv >= 0.0 && (r as usize) + 1 < g.rows;
+        let (r, b) = (r as usize, fv - r);
+        let row = |rr: usize| g.points.get(rr * g.cols..(rr + 1) * g.cols);
+        let (Some(top), Some(bottom), true) = (row(r), row(r + 1), usable) else {
+            x.copy_from_slice(xd);
+            y.copy_from_slice(yd);
+            return;
+        };
+        for ((((u, x), y), xd), yd) in us
+            .iter()
+            .zip(x.iter_mut())
+            .zip(y.iter_mut())
+            .zip(xd)
+            .zip(yd)
+        {
+            let fu = u / GUESS_STRIDE;
+            let c = fu.floor();
+            let a = fu - c;
+            let c = c as usize;
+            let (Some(t), Some(bo)) = (top.get(c..c + 2), bottom.get(c..c + 2)) else {
+                (*x, *y) = (*xd, *yd);
+                continue;
+            };
+            if !(fu >= 0.0) {
+                (*x, *y) = (*xd, *yd);
+                continue;
+            }
+            let lerp = |i: usize| {
+                (1.0 - b) * ((1.0 - a) * t[0][i] + a * t[1][i])
+                    + b * ((1.0 - a) * bo[0][i] + a * bo[1][i])
+            };
+            let (gx, gy) = (lerp(0), lerp(1));
+            // A NaN node (outside the model's domain) falls back to the distorted position.
+            (*x, *y) = if gx.is_finite() && gy.is_finite() {
+                (gx, gy)
+            } else {
+                (*xd, *yd)
+            };
+        }
+    }
+
     /// Normalised distorted coordinates of a published-image pixel.
     #[inline]
     pub fn normalise(&self, u: f64, v: f64) -> (f64, f64) {
@@ -244,6 +320,53 @@ impl CameraModel {
         Ray {
             dir: DVec3::from_array(und.ray),
             in_domain: und.in_domain,
+        }
+    }
+
+    /// Rays through the pixels `(us[j], v)` of one row, written as `x[j], y[j], z[j]`
+    /// (not normalised); `scratch` holds the row's distorted coordinates. Returns the number
+    /// of pixels beyond the distortion model's fold.
+    #[inline(always)]
+    pub fn rays_row(&self, us: &[f64], v: f64, rows: &mut RayRows) -> u32 {
+        let n = us.len();
+        rows.resize(n);
+        let RayRows {
+            xd,
+            yd,
+            x,
+            y,
+            z,
+            in_domain,
+        } = rows;
+        let (ix, iy) = (self.inv_fx(), self.inv_fy());
+        let yv = (v - self.cy) * iy;
+        for (j, u) in us.iter().enumerate() {
+            xd[j] = (u - self.cx) * ix;
+            yd[j] = yv;
+        }
+        match &self.distortion {
+            Distortion::None => {
+                x.copy_from_slice(xd);
+                y.copy_from_slice(yd);
+                z.fill(1.0);
+                in_domain.fill(true);
+                0
+            }
+            Distortion::RadialTangential(m) => {
+                self.guess_row(us, v, xd, yd, x, y);
+                z.fill(1.0);
+                m.undistort_lanes(xd, yd, x, y, in_domain)
+            }
+            Distortion::Equidistant(m) => {
+                let mut beyond = 0;
+                for j in 0..n {
+                    let r = m.undistort(xd[j], yd[j]);
+                    [x[j], y[j], z[j]] = r.ray;
+                    in_domain[j] = r.in_domain;
+                    beyond += u32::from(!r.in_domain);
+                }
+                beyond
+            }
         }
     }
 

@@ -62,7 +62,7 @@ impl RadialTangential {
 
     /// Radial factor `(1 + k1 r2 + k2 r4 + k3 r6) / (1 + k4 r2 + k5 r4 + k6 r6)` and its
     /// derivative with respect to `r2`.
-    #[inline]
+    #[inline(always)]
     fn radial_factor(&self, r2: f64) -> (f64, f64) {
         let [k1, k2, _, _, k3, k4, k5, k6] = self.k;
         let num = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
@@ -181,6 +181,124 @@ impl RadialTangential {
             ray: [xd * s, yd * s, 1.0],
             in_domain: false,
         }
+    }
+
+    /// Undistorts many points at once: `x, y` hold Newton starts on entry and the answers on
+    /// return. A fixed number of branch-free Newton steps runs over all lanes (so it
+    /// vectorises), then each lane is verified; a lane that did not converge onto the physical
+    /// branch is solved again by the careful scalar path. Returns the points beyond the fold.
+    #[inline(always)]
+    pub fn undistort_lanes(
+        &self,
+        xd: &[f64],
+        yd: &[f64],
+        x: &mut [f64],
+        y: &mut [f64],
+        in_domain: &mut [bool],
+    ) -> u32 {
+        if self.is_rational() {
+            self.lanes::<true>(xd, yd, x, y, in_domain)
+        } else {
+            self.lanes::<false>(xd, yd, x, y, in_domain)
+        }
+    }
+
+    /// True when the denominator coefficients k4..k6 are used.
+    fn is_rational(&self) -> bool {
+        self.k[5..].iter().any(|k| *k != 0.0)
+    }
+
+    /// `radial_factor`, without the division when the model has no denominator.
+    #[inline(always)]
+    fn factor<const RATIONAL: bool>(&self, r2: f64) -> (f64, f64) {
+        if RATIONAL {
+            self.radial_factor(r2)
+        } else {
+            let [k1, k2, _, _, k3, ..] = self.k;
+            (
+                1.0 + r2 * (k1 + r2 * (k2 + r2 * k3)),
+                k1 + r2 * (2.0 * k2 + r2 * 3.0 * k3),
+            )
+        }
+    }
+
+    #[inline(always)]
+    fn lanes<const RATIONAL: bool>(
+        &self,
+        xd: &[f64],
+        yd: &[f64],
+        x: &mut [f64],
+        y: &mut [f64],
+        in_domain: &mut [bool],
+    ) -> u32 {
+        // Two steps from a start within ~1e-4 reach f64 rounding (quadratic convergence);
+        // the check below sends any lane that did not to the careful path.
+        const STEPS: usize = 2;
+        let [_, _, p1, p2, ..] = self.k;
+        let n = xd
+            .len()
+            .min(yd.len())
+            .min(x.len())
+            .min(y.len())
+            .min(in_domain.len());
+        let (xd, yd, x, y) = (&xd[..n], &yd[..n], &mut x[..n], &mut y[..n]);
+        // Written as zipped iterators so the compiler sees no bounds checks and vectorises.
+        for _ in 0..STEPS {
+            for (((x, y), xd), yd) in x.iter_mut().zip(y.iter_mut()).zip(xd).zip(yd) {
+                let (xi, yi) = (*x, *y);
+                let r2 = xi * xi + yi * yi;
+                let (f, df) = self.factor::<RATIONAL>(r2);
+                let ex = xi * f + 2.0 * p1 * xi * yi + p2 * (r2 + 2.0 * xi * xi) - xd;
+                let ey = yi * f + p1 * (r2 + 2.0 * yi * yi) + 2.0 * p2 * xi * yi - yd;
+                let j11 = f + 2.0 * xi * xi * df + 2.0 * p1 * yi + 6.0 * p2 * xi;
+                let j12 = 2.0 * xi * yi * df + 2.0 * p1 * xi + 2.0 * p2 * yi;
+                let j22 = f + 2.0 * yi * yi * df + 6.0 * p1 * yi + 2.0 * p2 * xi;
+                let inv_det = 1.0 / (j11 * j22 - j12 * j12);
+                *x = xi - (j22 * ex - j12 * ey) * inv_det;
+                *y = yi - (j11 * ey - j12 * ex) * inv_det;
+            }
+        }
+        let r_limit2 = self.r_fold * self.r_fold;
+        let mut beyond = 0;
+        const CHUNK: usize = 64;
+        let mut bad = [false; CHUNK];
+        for (c, ((xs, ys), (xds, yds))) in x
+            .chunks_mut(CHUNK)
+            .zip(y.chunks_mut(CHUNK))
+            .zip(xd.chunks(CHUNK).zip(yd.chunks(CHUNK)))
+            .enumerate()
+        {
+            for ((((x, y), xd), yd), bad) in xs
+                .iter()
+                .zip(ys.iter())
+                .zip(xds)
+                .zip(yds)
+                .zip(bad.iter_mut())
+            {
+                let (xi, yi) = (*x, *y);
+                let r2 = xi * xi + yi * yi;
+                let (f, _) = self.factor::<RATIONAL>(r2);
+                let ex = xi * f + 2.0 * p1 * xi * yi + p2 * (r2 + 2.0 * xi * xi) - xd;
+                let ey = yi * f + p1 * (r2 + 2.0 * yi * yi) + 2.0 * p2 * xi * yi - yd;
+                // NaN fails both comparisons and so takes the careful path too.
+                *bad = !(ex.abs().max(ey.abs()) <= CONVERGED_TOL && r2 <= r_limit2);
+            }
+            for (j, bad) in bad.iter().enumerate().take(xs.len()) {
+                let i = c * CHUNK + j;
+                in_domain[i] = true;
+                if *bad {
+                    // Usually nearly there (slow convergence close to the fold): continue from
+                    // the current point when it is a finite point on the physical branch.
+                    let (xi, yi) = (xs[j], ys[j]);
+                    let start = (xi.is_finite() && yi.is_finite() && xi * xi + yi * yi <= r_limit2)
+                        .then_some((xi, yi));
+                    let u = self.undistort_from(xds[j], yds[j], start);
+                    (xs[j], ys[j], in_domain[i]) = (u.ray[0], u.ray[1], u.in_domain);
+                    beyond += u32::from(!u.in_domain);
+                }
+            }
+        }
+        beyond
     }
 
     /// Undistorted radius at the fold (normalised units).
