@@ -9,7 +9,7 @@ use crate::msgs::sensor_msgs::{CameraInfo, RegionOfInterest};
 
 #[derive(Debug, Error)]
 pub enum CalibrationFileError {
-    #[error("cannot read calibration {path}: {source}")]
+    #[error("cannot read calibration {path}")]
     Read {
         path: String,
         source: std::io::Error,

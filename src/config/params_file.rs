@@ -12,7 +12,7 @@ use super::parameters::{ParamError, Parameters};
 
 #[derive(Debug, Error)]
 pub enum ParamsFileError {
-    #[error("cannot read parameter file {path}: {source}")]
+    #[error("cannot read parameter file {path}")]
     Read {
         path: String,
         source: std::io::Error,
@@ -21,7 +21,7 @@ pub enum ParamsFileError {
     Yaml { path: String, message: String },
     #[error("parameter file {path}: {message}")]
     Layout { path: String, message: String },
-    #[error("parameter file {path}: {source}")]
+    #[error("parameter file {path}")]
     Param { path: String, source: ParamError },
 }
 

@@ -285,7 +285,7 @@ impl CameraModel {
                 (*x, *y) = (*xd, *yd);
                 continue;
             };
-            if !(fu >= 0.0) {
+            if fu.is_nan() || fu < 0.0 {
                 (*x, *y) = (*xd, *yd);
                 continue;
             }

@@ -412,7 +412,7 @@ fn find_fold(derivative: impl Fn(f64) -> f64, cap: f64) -> f64 {
         // Denser near the axis, where real lenses fold.
         let t = (i as f64 / STEPS as f64).powi(2) * cap;
         let d = derivative(t);
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             let mut hi = t;
             for _ in 0..80 {
                 let mid = 0.5 * (lo + hi);
