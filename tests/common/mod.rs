@@ -1,0 +1,238 @@
+//! Shared helpers of the integration tests: sample messages and the Python peers.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use kpe_node::msgs::builtin_interfaces::Time;
+use kpe_node::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use kpe_node::msgs::geometry_msgs::{Point, Pose, PoseWithCovariance, Quaternion};
+use kpe_node::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
+use kpe_node::msgs::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
+use kpe_node::msgs::std_msgs::Header;
+use kpe_node::msgs::vision_msgs::*;
+
+pub fn header(frame: &str) -> Header {
+    Header {
+        stamp: Time {
+            sec: 1_700_000_123,
+            nanosec: 456_789_012,
+        },
+        frame_id: frame.into(),
+    }
+}
+
+pub fn camera_info() -> CameraInfo {
+    CameraInfo {
+        header: header("cam0_optical"),
+        height: 375,
+        width: 1242,
+        distortion_model: "plumb_bob".into(),
+        d: vec![
+            -0.3691481,
+            0.1968681,
+            0.001353473,
+            0.0005677587,
+            -0.06770705,
+        ],
+        k: [
+            721.5377, 0.0, 609.5593, 0.0, 721.5377, 172.854, 0.0, 0.0, 1.0,
+        ],
+        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: [
+            721.5377,
+            0.0,
+            609.5593,
+            44.85728,
+            0.0,
+            721.5377,
+            172.854,
+            0.2163791,
+            0.0,
+            0.0,
+            1.0,
+            0.002745884,
+        ],
+        binning_x: 2,
+        binning_y: 1,
+        roi: RegionOfInterest {
+            x_offset: 10,
+            y_offset: 20,
+            height: 300,
+            width: 1000,
+            do_rectify: true,
+        },
+    }
+}
+
+pub fn image() -> Image {
+    Image {
+        header: header("cam0"),
+        height: 2,
+        width: 3,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: 9,
+        data: (0..18).map(|i| (i * 37 % 256) as u8).collect(),
+    }
+}
+
+pub fn detection(i: u32) -> Detection2D {
+    Detection2D {
+        header: header("cam0"),
+        results: vec![ObjectHypothesisWithPose {
+            hypothesis: ObjectHypothesis {
+                class_id: format!("car_{i}"),
+                score: 0.875 - f64::from(i) / 1024.0,
+            },
+            pose: PoseWithCovariance {
+                pose: Pose {
+                    position: Point {
+                        x: 1.5,
+                        y: -2.25,
+                        z: 10.0 / 3.0,
+                    },
+                    orientation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: 0.38268343236508984,
+                        w: 0.9238795325112867,
+                    },
+                },
+                covariance: std::array::from_fn(|k| k as f64 * 0.125),
+            },
+        }],
+        bbox: BoundingBox2D {
+            center: Pose2D {
+                position: Point2D {
+                    x: 200.0 + f64::from(i),
+                    y: 125.5,
+                },
+                theta: 0.1 * f64::from(i),
+            },
+            size_x: 200.0,
+            size_y: 150.0,
+        },
+        id: if i == 0 {
+            String::new()
+        } else {
+            format!("track-{i}")
+        },
+    }
+}
+
+pub fn detections() -> Detection2DArray {
+    Detection2DArray {
+        header: header("cam0"),
+        detections: (0..3).map(detection).collect(),
+    }
+}
+
+pub fn roi_encoding() -> RoiEncoding {
+    RoiEncoding {
+        id: "track-7 ünïcødé".into(),
+        x_min: 100.0,
+        y_min: 50.0,
+        x_max: 300.25,
+        y_max: 200.0 / 3.0 + 100.0,
+        clipped: true,
+        angles: (0..10).map(|i| -0.6 + 0.13 * i as f32).collect(),
+        sparse: (0..80).map(|i| (i as f32 * 0.37).sin()).collect(),
+        dense_channels: 4,
+        dense_height: 2,
+        dense_width: 3,
+        dense: (0..24).map(|i| (i as f32 * 0.11).cos()).collect(),
+        crop: image(),
+    }
+}
+
+pub fn roi_array() -> RoiEncodingArray {
+    let mut second = roi_encoding();
+    second.id = "1".into();
+    second.clipped = false;
+    second.dense.clear();
+    (
+        second.dense_channels,
+        second.dense_height,
+        second.dense_width,
+    ) = (0, 0, 0);
+    second.crop = Image::default();
+    RoiEncodingArray {
+        header: header("cam0"),
+        image_width: 1242,
+        image_height: 375,
+        fx: 721.5377,
+        fy: 721.5377,
+        cx: 609.5593,
+        cy: 172.854,
+        distortion_model: "".into(),
+        encoding: "kpe".into(),
+        dense_layout: "chw".into(),
+        num_frequencies: 4,
+        rois: vec![roi_encoding(), second],
+    }
+}
+
+pub fn diagnostics() -> DiagnosticArray {
+    DiagnosticArray {
+        header: header(""),
+        status: vec![DiagnosticStatus {
+            level: DiagnosticStatus::WARN,
+            name: "kpe_encoder: frames".into(),
+            message: "camera info missing".into(),
+            hardware_id: "cam0".into(),
+            values: vec![
+                KeyValue {
+                    key: "frames_in".into(),
+                    value: "42".into(),
+                },
+                KeyValue {
+                    key: "skipped_no_camera_info".into(),
+                    value: "3".into(),
+                },
+            ],
+        }],
+    }
+}
+
+/// The Python interpreter with the peer packages: `KPE_PYTHON` (as `.ci/run` sets it), or
+/// the project's `.venv`. Tests that need it fail, with this message, when it is missing.
+pub fn python() -> PathBuf {
+    if let Ok(p) = std::env::var("KPE_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    assert!(
+        venv.exists(),
+        "Python peers not found: set KPE_PYTHON or create .venv with `python3 -m venv .venv && .venv/bin/pip install -r tests/requirements.txt` (what .ci/run does)"
+    );
+    venv
+}
+
+/// Runs `tests/peers/<script>` with arguments; panics with its output unless it succeeds.
+pub fn run_peer(script: &str, args: &[&str]) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/peers")
+        .join(script);
+    let out = Command::new(python())
+        .arg(&path)
+        .args(args)
+        .output()
+        .expect("start python");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{script} failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kpe_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
