@@ -147,9 +147,10 @@ mod tests {
             &mut p,
         )
         .unwrap_err();
+        let line = format!("{:#}", anyhow::Error::from(e));
         assert!(
-            e.to_string().contains("f.yaml") && e.to_string().contains("dense.height"),
-            "{e}"
+            line.contains("f.yaml") && line.contains("dense.height"),
+            "{line}"
         );
         assert!(parse_params_file("[1, 2]", "f.yaml", "kpe_encoder", "", &mut p).is_err());
         assert!(parse_params_file("kpe_encoder: 3", "f.yaml", "kpe_encoder", "", &mut p).is_err());
