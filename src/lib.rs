@@ -7,4 +7,7 @@ pub mod commands;
 pub mod config;
 pub mod encoding;
 pub mod geometry;
+pub mod io;
 pub mod msgs;
+pub mod pipeline;
+pub mod synth;

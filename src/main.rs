@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use kpe_node::commands::{self, Failure};
 use kpe_node::config::{self, RosArgs};
+use kpe_node::synth::{SynthCamera, SynthOptions};
 
 #[derive(Parser)]
 #[command(
@@ -38,12 +39,70 @@ enum Command {
         )]
         boxes: Vec<String>,
     },
+    /// Replay an MCAP file or rosbag2 folder through the encoder into a new MCAP file.
+    Replay {
+        /// Input: an .mcap file or a rosbag2 folder (metadata.yaml + .mcap).
+        input: PathBuf,
+        /// Output .mcap file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Where to publish what is computed besides the output file.
+        #[arg(long, value_enum, default_value_t = Publish::None)]
+        publish: Publish,
+        /// Pace playback by log time at this rate (1.0 = real time).
+        #[arg(long, conflicts_with = "fast")]
+        rate: Option<f64>,
+        /// As fast as possible (the default).
+        #[arg(long)]
+        fast: bool,
+        /// Wait this many seconds before the first message.
+        #[arg(long, default_value_t = 0.0)]
+        delay: f64,
+        /// Write only the encodings, not the input messages.
+        #[arg(long)]
+        no_passthrough: bool,
+    },
+    /// Write a synthetic log: a camera, moving boxes, optional images.
+    Synth {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value_t = SynthCamera::Kitti)]
+        camera: SynthCamera,
+        #[arg(long, default_value_t = 100)]
+        frames: u32,
+        /// Boxes per frame.
+        #[arg(long, default_value_t = 12)]
+        boxes: u32,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write rgb8 images.
+        #[arg(long)]
+        images: bool,
+    },
+    /// Synthesize a log, replay it, print the summary and draw the encoding field.
+    Demo {
+        /// Where demo.mcap and encoding.png go.
+        #[arg(long, default_value = "kpe_demo")]
+        out: PathBuf,
+    },
+    /// Channels, counts, rates and a decoded encoding of an MCAP file.
+    Inspect { file: PathBuf },
+    /// Run the ROS 2 node.
+    Run,
     /// Measure encoder throughput against memcpy.
     Bench {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Publish {
+    Ros2,
+    Iceoryx2,
+    Both,
+    None,
 }
 
 fn run(argv: Vec<String>) -> Result<(), Failure> {
@@ -68,8 +127,64 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             commands::encode::run(camera_info, &boxes, &p)
         }
         Some(Command::Bench { json }) => commands::bench::run(*json),
-        None => Err(Failure::Usage(anyhow::anyhow!(
-            "the ROS 2 node (kpe_node run) is not part of this build yet; see kpe_node --help"
+        Some(Command::Replay {
+            input,
+            out,
+            publish,
+            rate,
+            fast: _,
+            delay,
+            no_passthrough,
+        }) => {
+            let p = params()?;
+            if *publish != Publish::None {
+                return Err(Failure::Usage(anyhow::anyhow!(
+                    "--publish ros2/iceoryx2 is not available in this version of kpe_node; use --publish none"
+                )));
+            }
+            if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
+                return Err(Failure::Usage(anyhow::anyhow!(
+                    "--rate must be a positive number"
+                )));
+            }
+            if !(delay.is_finite() && *delay >= 0.0 && *delay < 1e6) {
+                return Err(Failure::Usage(anyhow::anyhow!(
+                    "--delay must be a non-negative number of seconds"
+                )));
+            }
+            let opts = commands::replay::ReplayOptions {
+                rate: *rate,
+                delay: std::time::Duration::from_secs_f64(*delay),
+                passthrough: !no_passthrough,
+                progress: true,
+            };
+            commands::replay::run(input, out, &p, &ros, &opts)
+        }
+        Some(Command::Synth {
+            out,
+            camera,
+            frames,
+            boxes,
+            seed,
+            images,
+        }) => {
+            let p = params()?;
+            let o = SynthOptions {
+                camera: *camera,
+                frames: *frames,
+                boxes: *boxes,
+                seed: *seed,
+                images: *images,
+                topic_camera_info: ros.remap(&p.topic_camera_info),
+                topic_detections: ros.remap(&p.topic_detections),
+                topic_image: ros.remap(&p.topic_image),
+            };
+            commands::synth::run(&o, out)
+        }
+        Some(Command::Demo { out }) => commands::demo::run(out),
+        Some(Command::Inspect { file }) => commands::inspect::run(file),
+        Some(Command::Run) | None => Err(Failure::Usage(anyhow::anyhow!(
+            "the ROS 2 node (kpe_node run) is not available in this version of kpe_node; see kpe_node --help"
         ))),
     }
 }

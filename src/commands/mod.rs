@@ -1,7 +1,11 @@
 //! The subcommands behind `main`: each takes parsed arguments and does one job.
 
 pub mod bench;
+pub mod demo;
 pub mod encode;
+pub mod inspect;
+pub mod replay;
+pub mod synth;
 
 /// How a command failed, which decides the exit code (SPEC §5).
 #[derive(Debug)]

@@ -1,0 +1,9 @@
+//! MCAP files in the ROS 2 profile, as rosbag2 writes and reads them.
+
+mod qos;
+mod reader;
+mod writer;
+
+pub use qos::{QosProfile, offered_qos_yaml};
+pub use reader::{InputError, InputLog, ReadOutcome};
+pub use writer::{Ros2McapWriter, WriterError};

@@ -1,0 +1,178 @@
+//! Reading an input log: one `.mcap` file or a rosbag2 folder (`metadata.yaml` + `.mcap`).
+//!
+//! Files are read whole into memory and streamed message by message. A file cut short is
+//! read as far as it is readable; what stopped the reading is reported, not fatal.
+
+use std::path::{Path, PathBuf};
+
+use mcap::read::Options;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum InputError {
+    #[error("cannot read {path}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{0} is empty")]
+    Empty(String),
+    #[error("{0} is not an MCAP file (no MCAP magic at its start)")]
+    NotMcap(String),
+    #[error("{path}: bad rosbag2 metadata.yaml: {message}")]
+    Metadata { path: String, message: String },
+    #[error("{0}: rosbag2 folder holds no .mcap file")]
+    NoFiles(String),
+}
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// The bytes of every file of an input log, in playback order.
+#[derive(Debug)]
+pub struct InputLog {
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+}
+
+/// How reading went.
+#[derive(Debug, Default)]
+pub struct ReadOutcome {
+    pub messages: u64,
+    /// Set when a file stopped being readable before its end (truncated or corrupt).
+    pub stopped_early: Option<String>,
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, InputError> {
+    let bytes = std::fs::read(path).map_err(|source| InputError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    if bytes.is_empty() {
+        return Err(InputError::Empty(path.display().to_string()));
+    }
+    if !bytes.starts_with(MAGIC) {
+        return Err(InputError::NotMcap(path.display().to_string()));
+    }
+    Ok(bytes)
+}
+
+/// The `relative_file_paths` of a rosbag2 `metadata.yaml`.
+fn bag_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    let meta_path = dir.join("metadata.yaml");
+    let text = std::fs::read_to_string(&meta_path).map_err(|source| InputError::Read {
+        path: meta_path.display().to_string(),
+        source,
+    })?;
+    let bad = |message: String| InputError::Metadata {
+        path: dir.display().to_string(),
+        message,
+    };
+    let doc: serde_yaml::Value = serde_yaml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let info = doc
+        .get("rosbag2_bagfile_information")
+        .ok_or_else(|| bad("no rosbag2_bagfile_information".into()))?;
+    if let Some(id) = info.get("storage_identifier").and_then(|v| v.as_str())
+        && id != "mcap"
+    {
+        return Err(bad(format!(
+            "storage_identifier is {id:?}; only mcap bags are supported"
+        )));
+    }
+    let mut files: Vec<PathBuf> = match info
+        .get("relative_file_paths")
+        .and_then(|v| v.as_sequence())
+    {
+        Some(list) => list
+            .iter()
+            .filter_map(|v| v.as_str())
+            .map(|name| {
+                // A path naming the bag folder itself (as some versions write) is relative to
+                // the folder's parent.
+                let p = dir.join(name);
+                if p.exists() {
+                    p
+                } else {
+                    dir.join(Path::new(name).file_name().unwrap_or_default())
+                }
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    if files.is_empty() {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|source| InputError::Read {
+                path: dir.display().to_string(),
+                source,
+            })?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+            .collect();
+        found.sort();
+        files = found;
+    }
+    if files.is_empty() {
+        return Err(InputError::NoFiles(dir.display().to_string()));
+    }
+    Ok(files)
+}
+
+impl InputLog {
+    pub fn open(path: &Path) -> Result<Self, InputError> {
+        let paths = if path.is_dir() {
+            bag_files(path)?
+        } else {
+            vec![path.to_path_buf()]
+        };
+        let files = paths
+            .into_iter()
+            .map(|p| read(&p).map(|b| (p, b)))
+            .collect::<Result<_, _>>()?;
+        Ok(Self { files })
+    }
+
+    /// Total size in bytes, for progress.
+    pub fn len_bytes(&self) -> u64 {
+        self.files.iter().map(|(_, b)| b.len() as u64).sum()
+    }
+
+    /// Calls `f` for every readable message of every file, in file order. Stops early
+    /// (reporting why) at the first unreadable record, or when `f` fails.
+    pub fn for_each_message<E>(
+        &self,
+        mut f: impl FnMut(&mcap::Message<'_>) -> Result<(), E>,
+    ) -> Result<ReadOutcome, E> {
+        let mut out = ReadOutcome::default();
+        for (path, bytes) in &self.files {
+            let stream = match mcap::MessageStream::new_with_options(
+                bytes,
+                Options::IgnoreEndMagic.into(),
+            ) {
+                Ok(s) => s,
+                Err(e) => {
+                    out.stopped_early = Some(format!("{}: {e}", path.display()));
+                    break;
+                }
+            };
+            for m in stream {
+                match m {
+                    Ok(m) => {
+                        out.messages += 1;
+                        f(&m)?;
+                    }
+                    Err(e) => {
+                        out.stopped_early = Some(format!(
+                            "{}: {e} (after {} messages)",
+                            path.display(),
+                            out.messages
+                        ));
+                        break;
+                    }
+                }
+            }
+            if out.stopped_early.is_some() {
+                break;
+            }
+        }
+        Ok(out)
+    }
+}

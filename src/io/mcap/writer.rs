@@ -1,0 +1,120 @@
+//! Writing MCAP in the ROS 2 profile: `ros2msg` schemas, `cdr` messages, QoS metadata,
+//! zstd chunks, summary with statistics and indexes. Deterministic: no clock, no thread-count
+//! dependent compression, the same calls give the same bytes.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use mcap::{Compression, WriteOptions, Writer};
+use thiserror::Error;
+
+use super::qos::{QosProfile, offered_qos_yaml};
+use crate::msgs::schema;
+
+#[derive(Debug, Error)]
+pub enum WriterError {
+    #[error("cannot create {path}")]
+    Create {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("writing MCAP: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("no schema known for {0}")]
+    UnknownType(String),
+}
+
+pub struct Ros2McapWriter {
+    w: Writer<BufWriter<File>>,
+    sequences: BTreeMap<u16, u32>,
+}
+
+impl Ros2McapWriter {
+    pub fn create(path: &Path) -> Result<Self, WriterError> {
+        let file = File::create(path).map_err(|source| WriterError::Create {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let w = WriteOptions::new()
+            .profile("ros2")
+            .library(format!("kpe_node {}", env!("CARGO_PKG_VERSION")))
+            .compression(Some(Compression::Zstd))
+            // Single-threaded zstd: output independent of the machine's core count.
+            .compression_threads(0)
+            .create(BufWriter::new(file))?;
+        Ok(Self {
+            w,
+            sequences: BTreeMap::new(),
+        })
+    }
+
+    /// A channel for one of kpe_node's own types (schema from `msgs::schema`).
+    pub fn add_channel(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        qos: QosProfile,
+    ) -> Result<u16, WriterError> {
+        let text = schema::full_definition(type_name)
+            .ok_or_else(|| WriterError::UnknownType(type_name.into()))?;
+        let schema_id = self.w.add_schema(type_name, "ros2msg", text.as_bytes())?;
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_string(), offered_qos_yaml(qos));
+        Ok(self.w.add_channel(schema_id, topic, "cdr", &meta)?)
+    }
+
+    /// A channel copied from an input file (passthrough): same schema, encoding and metadata,
+    /// with `offered_qos_profiles` added when the input had none.
+    pub fn copy_channel(&mut self, ch: &mcap::Channel<'_>) -> Result<u16, WriterError> {
+        let schema_id = match &ch.schema {
+            Some(s) => self.w.add_schema(&s.name, &s.encoding, &s.data)?,
+            None => 0,
+        };
+        let mut meta = ch.metadata.clone();
+        meta.entry("offered_qos_profiles".to_string())
+            .or_insert_with(|| offered_qos_yaml(QosProfile::SENSOR_DATA));
+        Ok(self
+            .w
+            .add_channel(schema_id, &ch.topic, &ch.message_encoding, &meta)?)
+    }
+
+    /// Writes one message; sequence numbers count per channel from 0 unless given.
+    pub fn write(
+        &mut self,
+        channel: u16,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), WriterError> {
+        let seq = self.sequences.entry(channel).or_insert(0);
+        let sequence = *seq;
+        *seq = seq.wrapping_add(1);
+        self.write_with_sequence(channel, sequence, log_time, publish_time, data)
+    }
+
+    pub fn write_with_sequence(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), WriterError> {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence,
+            log_time,
+            publish_time,
+        };
+        Ok(self.w.write_to_known_channel(&header, data)?)
+    }
+
+    /// Writes the summary (statistics, indexes) and the footer.
+    pub fn finish(mut self) -> Result<(), WriterError> {
+        self.w.finish()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,4 @@
+//! Adapters between the sans-I/O pipeline and the outside world. Each holds no logic of
+//! its own beyond moving bytes.
+
+pub mod mcap;

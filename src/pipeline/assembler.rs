@@ -1,0 +1,290 @@
+//! `FrameAssembler`: matches detections with camera info (and, for crops, the image) by
+//! `header.stamp`, in bounded queues, and releases frames in stamp order.
+//!
+//! Message-filters semantics, without a clock: a frame waits until what it needs has arrived
+//! or can no longer arrive (a newer message of that input came instead), then it is released
+//! or dropped with a reason. Queues drop their oldest entry when full, and count it.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use super::counters::Counters;
+use crate::config::CameraInfoPolicy;
+use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::vision_msgs::Detection2DArray;
+
+/// Everything one frame needs, matched.
+#[derive(Debug, Clone)]
+pub struct AssembledFrame {
+    pub detections: Detection2DArray,
+    /// Log time (ns) of the detections message, carried to the output.
+    pub log_time: u64,
+    pub camera_info: Arc<CameraInfo>,
+    pub image: Option<Image>,
+}
+
+#[derive(Debug)]
+pub struct FrameAssembler {
+    policy: CameraInfoPolicy,
+    slop_ns: i64,
+    queue_size: usize,
+    need_image: bool,
+    latest_info: Option<Arc<CameraInfo>>,
+    /// Camera infos by stamp (exact policy only), oldest first.
+    infos: VecDeque<Arc<CameraInfo>>,
+    images: VecDeque<Image>,
+    /// Detections waiting, sorted by stamp (arrival order among equal stamps).
+    pending: VecDeque<(Detection2DArray, u64)>,
+    last_emitted: Option<i64>,
+    /// Set by `finish`: nothing more will arrive, so waiting frames are released or dropped.
+    finished: bool,
+}
+
+enum Verdict {
+    Ready,
+    Wait,
+    Drop,
+}
+
+impl FrameAssembler {
+    pub fn new(policy: CameraInfoPolicy, slop_ms: f64, queue_size: u32, need_image: bool) -> Self {
+        Self {
+            policy,
+            slop_ns: (slop_ms * 1e6).round() as i64,
+            queue_size: queue_size.max(1) as usize,
+            need_image,
+            latest_info: None,
+            infos: VecDeque::new(),
+            images: VecDeque::new(),
+            pending: VecDeque::new(),
+            last_emitted: None,
+            finished: false,
+        }
+    }
+
+    /// Uses `info` when no CameraInfo message arrives (parameter `camera_info_url`).
+    pub fn set_fallback_camera_info(&mut self, info: CameraInfo) {
+        if self.latest_info.is_none() {
+            self.latest_info = Some(Arc::new(info));
+        }
+    }
+
+    pub fn push_camera_info(&mut self, info: CameraInfo, c: &mut Counters) {
+        let info = Arc::new(info);
+        if self.policy == CameraInfoPolicy::Exact {
+            let stamp = info.header.stamp.as_nanos();
+            let at = self
+                .infos
+                .partition_point(|i| i.header.stamp.as_nanos() <= stamp);
+            self.infos.insert(at, info.clone());
+            if self.infos.len() > self.queue_size {
+                self.infos.pop_front();
+                c.queue_drops += 1;
+            }
+        }
+        self.latest_info = Some(info);
+    }
+
+    pub fn push_image(&mut self, image: Image, c: &mut Counters) {
+        let stamp = image.header.stamp.as_nanos();
+        let at = self
+            .images
+            .partition_point(|i| i.header.stamp.as_nanos() <= stamp);
+        self.images.insert(at, image);
+        if self.images.len() > self.queue_size {
+            self.images.pop_front();
+            c.queue_drops += 1;
+        }
+    }
+
+    pub fn push_detections(&mut self, det: Detection2DArray, log_time: u64, c: &mut Counters) {
+        let stamp = det.header.stamp.as_nanos();
+        if self.last_emitted.is_some_and(|last| stamp < last) {
+            c.out_of_order += 1;
+            return;
+        }
+        let at = self
+            .pending
+            .partition_point(|(d, _)| d.header.stamp.as_nanos() <= stamp);
+        self.pending.insert(at, (det, log_time));
+        if self.pending.len() > self.queue_size {
+            self.pending.pop_front();
+            c.queue_drops += 1;
+        }
+    }
+
+    /// No more input: frames still waiting are released if complete, else dropped.
+    pub fn finish(&mut self) {
+        self.finished = true;
+    }
+
+    fn info_for(&self, stamp: i64) -> (Option<Arc<CameraInfo>>, bool) {
+        match self.policy {
+            CameraInfoPolicy::Latest => (self.latest_info.clone(), false),
+            CameraInfoPolicy::Exact => {
+                let found = self
+                    .infos
+                    .iter()
+                    .find(|i| i.header.stamp.as_nanos() == stamp)
+                    .cloned();
+                let hopeless = self
+                    .infos
+                    .back()
+                    .is_some_and(|i| i.header.stamp.as_nanos() > stamp);
+                (found, hopeless)
+            }
+        }
+    }
+
+    /// Index of the image closest to `stamp` within the slop (earlier one on ties), and
+    /// whether no such image can still arrive.
+    fn image_for(&self, stamp: i64) -> (Option<usize>, bool) {
+        let mut best: Option<(usize, i64)> = None;
+        for (i, img) in self.images.iter().enumerate() {
+            let d = (img.header.stamp.as_nanos() - stamp).abs();
+            if d <= self.slop_ns && best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((i, d));
+            }
+        }
+        let hopeless = self
+            .images
+            .back()
+            .is_some_and(|i| i.header.stamp.as_nanos() > stamp + self.slop_ns);
+        (best.map(|(i, _)| i), hopeless)
+    }
+
+    /// The next frame in stamp order, if one is complete. Frames that can no longer be
+    /// completed are dropped (and counted) on the way.
+    pub fn pop_ready(&mut self, c: &mut Counters) -> Option<AssembledFrame> {
+        loop {
+            let (det, _) = self.pending.front()?;
+            let stamp = det.header.stamp.as_nanos();
+            let (info, info_hopeless) = self.info_for(stamp);
+            let (image, image_hopeless) = if self.need_image {
+                self.image_for(stamp)
+            } else {
+                (None, false)
+            };
+            let verdict = match (&info, self.need_image, image) {
+                (None, _, _) if info_hopeless || self.finished => {
+                    c.skipped_no_camera_info += 1;
+                    Verdict::Drop
+                }
+                (None, _, _) => Verdict::Wait,
+                (Some(_), true, None) if image_hopeless || self.finished => {
+                    c.skipped_no_image += 1;
+                    Verdict::Drop
+                }
+                (Some(_), true, None) => Verdict::Wait,
+                _ => Verdict::Ready,
+            };
+            match verdict {
+                Verdict::Wait => return None,
+                Verdict::Drop => {
+                    self.pending.pop_front();
+                }
+                Verdict::Ready => {
+                    let (detections, log_time) = self.pending.pop_front()?;
+                    let image = image.and_then(|i| self.images.remove(i));
+                    // Older images and infos can serve no later frame.
+                    while self
+                        .images
+                        .front()
+                        .is_some_and(|i| i.header.stamp.as_nanos() < stamp - self.slop_ns)
+                    {
+                        self.images.pop_front();
+                    }
+                    while self
+                        .infos
+                        .front()
+                        .is_some_and(|i| i.header.stamp.as_nanos() < stamp)
+                    {
+                        self.infos.pop_front();
+                    }
+                    self.last_emitted = Some(stamp);
+                    return Some(AssembledFrame {
+                        detections,
+                        log_time,
+                        camera_info: info?,
+                        image,
+                    });
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msgs::builtin_interfaces::Time;
+    use crate::msgs::std_msgs::Header;
+
+    fn hdr(sec: i32) -> Header {
+        Header {
+            stamp: Time { sec, nanosec: 0 },
+            frame_id: String::new(),
+        }
+    }
+    fn det(sec: i32) -> Detection2DArray {
+        Detection2DArray {
+            header: hdr(sec),
+            detections: vec![],
+        }
+    }
+    fn info(sec: i32) -> CameraInfo {
+        CameraInfo {
+            header: hdr(sec),
+            ..CameraInfo::default()
+        }
+    }
+
+    #[test]
+    fn latest_policy_waits_for_the_first_info_then_releases_in_order() {
+        let mut c = Counters::default();
+        let mut a = FrameAssembler::new(CameraInfoPolicy::Latest, 0.0, 10, false);
+        a.push_detections(det(2), 2, &mut c);
+        a.push_detections(det(1), 1, &mut c);
+        assert!(a.pop_ready(&mut c).is_none());
+        a.push_camera_info(info(0), &mut c);
+        assert_eq!(a.pop_ready(&mut c).map(|f| f.log_time), Some(1));
+        assert_eq!(a.pop_ready(&mut c).map(|f| f.log_time), Some(2));
+        a.push_detections(det(1), 9, &mut c);
+        assert_eq!(c.out_of_order, 1);
+    }
+
+    #[test]
+    fn exact_policy_drops_frames_whose_info_cannot_come() {
+        let mut c = Counters::default();
+        let mut a = FrameAssembler::new(CameraInfoPolicy::Exact, 0.0, 10, false);
+        a.push_detections(det(1), 1, &mut c);
+        a.push_detections(det(2), 2, &mut c);
+        a.push_camera_info(info(2), &mut c);
+        let f = a.pop_ready(&mut c).expect("frame 2");
+        assert_eq!(f.camera_info.header.stamp.sec, 2);
+        assert_eq!(c.skipped_no_camera_info, 1);
+    }
+
+    #[test]
+    fn images_match_within_slop_and_queues_are_bounded() {
+        let mut c = Counters::default();
+        let mut a = FrameAssembler::new(CameraInfoPolicy::Latest, 100.0, 2, true);
+        a.push_camera_info(info(0), &mut c);
+        for s in 1..=3 {
+            a.push_detections(det(s), s as u64, &mut c);
+        }
+        assert_eq!(c.queue_drops, 1);
+        let mut img = Image {
+            header: hdr(2),
+            ..Image::default()
+        };
+        img.header.stamp.nanosec = 50_000_000;
+        a.push_image(img, &mut c);
+        let f = a.pop_ready(&mut c).expect("frame 2");
+        assert_eq!(f.log_time, 2);
+        assert!(f.image.is_some());
+        a.finish();
+        assert!(a.pop_ready(&mut c).is_none());
+        assert_eq!(c.skipped_no_image, 1);
+    }
+}
