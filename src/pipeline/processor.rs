@@ -17,8 +17,10 @@ use crate::msgs::{self, CdrError};
 /// repeated CameraInfo costs one comparison, not a rebuild.
 #[derive(Debug, Default)]
 pub struct CameraModelCache {
-    entries: Vec<(Arc<CameraInfo>, Result<Arc<CameraModel>, CalibrationError>)>,
+    entries: Vec<(Arc<CameraInfo>, ModelResult)>,
 }
+
+type ModelResult = Result<Arc<CameraModel>, CalibrationError>;
 
 const CACHE_SIZE: usize = 4;
 

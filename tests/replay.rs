@@ -1,0 +1,361 @@
+//! `kpe_node replay` end to end: inputs written by Python's mcap-ros2-support, outputs decoded
+//! by mcap-ros2-support and rosbags against an f64 reference; every bad-input class;
+//! determinism; rosbag2 folders.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use kpe_node::io::mcap::{QosProfile, Ros2McapWriter};
+use kpe_node::msgs::RosMessage;
+use kpe_node::msgs::kpe_msgs::RoiEncodingArray;
+use kpe_node::msgs::sensor_msgs::{CameraInfo, Image};
+use kpe_node::msgs::vision_msgs::Detection2DArray;
+use kpe_node::msgs::{decode, encode};
+
+fn kpe(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+        .args(args)
+        .output()
+        .expect("run kpe_node");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf8 path")
+}
+
+/// `(frames in, frames encoded, ROIs)` from replay's summary line.
+fn summary_numbers(stdout: &str) -> (u64, u64, u64) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("replayed"))
+        .expect("summary line");
+    let nums: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|t| !t.is_empty())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    // replayed M messages in S.SSS s: F frames in, E encoded, R ROIs (...)
+    (nums[3], nums[4], nums[5])
+}
+
+/// The `/kpe/encodings` messages of an output file.
+fn encodings(path: &Path) -> Vec<RoiEncodingArray> {
+    let bytes = std::fs::read(path).expect("read output");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("a summary section");
+    assert!(summary.stats.is_some(), "statistics record");
+    assert!(!summary.chunk_indexes.is_empty(), "chunk indexes");
+    mcap::MessageStream::new(&bytes)
+        .expect("stream")
+        .map(|m| m.expect("message"))
+        .filter(|m| m.channel.topic == "/kpe/encodings")
+        .map(|m| decode::<RoiEncodingArray>(&m.data).expect("decode"))
+        .collect()
+}
+
+#[test]
+fn replay_matches_reference_in_both_python_decoders() {
+    let dir = common::temp_dir("replay_py");
+    let (inp, out) = (dir.join("in.mcap"), dir.join("out.mcap"));
+    common::run_peer("make_inputs.py", &[s(&inp)]);
+    let (code, stdout, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&out),
+        "--ros-args",
+        "-p",
+        "mode:=both",
+        "-p",
+        "dense.height:=3",
+        "-p",
+        "dense.width:=4",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_numbers(&stdout), (12, 10, 50), "{stdout}");
+    assert!(stdout.contains("2 bad calibration"), "{stdout}");
+    let log = common::run_peer("check_replay.py", &[s(&inp), s(&out), "4", "3", "4"]);
+    assert!(log.starts_with("ok 10 frames"), "{log}");
+    // Passthrough: the input channels are in the output too, with QoS metadata.
+    let bytes = std::fs::read(&out).expect("out");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("summary");
+    let topics: Vec<&str> = summary
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    for t in ["/camera/camera_info", "/detections", "/kpe/encodings"] {
+        assert!(topics.contains(&t), "{topics:?}");
+    }
+    for c in summary.channels.values() {
+        assert!(
+            c.metadata.contains_key("offered_qos_profiles"),
+            "{}",
+            c.topic
+        );
+        assert_eq!(c.message_encoding, "cdr");
+        assert_eq!(c.schema.as_ref().expect("schema").encoding, "ros2msg");
+    }
+    let header = mcap::read::LinearReader::new(&bytes)
+        .expect("reader")
+        .next()
+        .expect("record")
+        .expect("header");
+    assert!(matches!(header, mcap::records::Record::Header(h) if h.profile == "ros2"));
+}
+
+/// A log with the given messages: `(topic, type, log time, payload)`.
+fn write_log(path: &Path, msgs: &[(&str, &str, u64, Vec<u8>)]) {
+    let mut w = Ros2McapWriter::create(path).expect("create");
+    let mut ids = std::collections::BTreeMap::new();
+    for (topic, ty, t, data) in msgs {
+        let id = *ids.entry(topic.to_string()).or_insert_with(|| {
+            w.add_channel(topic, ty, QosProfile::SENSOR_DATA)
+                .expect("channel")
+        });
+        w.write(id, *t, *t, data).expect("write");
+    }
+    w.finish().expect("finish");
+}
+
+fn frame_msgs(i: u64, info: &CameraInfo) -> Vec<(&'static str, &'static str, u64, Vec<u8>)> {
+    let mut info = info.clone();
+    let mut det = common::detections();
+    let stamp = kpe_node::msgs::builtin_interfaces::Time {
+        sec: 100 + i as i32,
+        nanosec: 0,
+    };
+    info.header.stamp = stamp;
+    det.header.stamp = stamp;
+    let t = (100 + i) * 1_000_000_000;
+    vec![
+        (
+            "/camera/camera_info",
+            CameraInfo::TYPE_NAME,
+            t,
+            encode(&info).expect("info"),
+        ),
+        (
+            "/detections",
+            Detection2DArray::TYPE_NAME,
+            t + 1,
+            encode(&det).expect("det"),
+        ),
+    ]
+}
+
+fn good_info() -> CameraInfo {
+    let mut i = common::camera_info();
+    i.binning_x = 1;
+    i.binning_y = 1;
+    i.roi = Default::default();
+    i
+}
+
+#[test]
+fn bad_calibrations_and_payloads_skip_only_their_frames() {
+    let dir = common::temp_dir("replay_bad");
+    let inp = dir.join("in.mcap");
+    let mut bad_k = good_info();
+    bad_k.k = [0.0; 9];
+    let mut bad_model = good_info();
+    bad_model.distortion_model = "kannala_brandt".into();
+    let mut msgs = Vec::new();
+    msgs.extend(frame_msgs(0, &good_info()));
+    msgs.extend(frame_msgs(1, &bad_k));
+    msgs.extend(frame_msgs(2, &good_info()));
+    msgs.extend(frame_msgs(3, &bad_model));
+    let mut garbage = frame_msgs(4, &good_info());
+    garbage[1].3 = vec![0, 1, 0, 0, 0xff, 0xff, 0xff, 0xff, 7];
+    msgs.extend(garbage);
+    let mut bad_info_payload = frame_msgs(5, &good_info());
+    bad_info_payload[0].3.truncate(30);
+    msgs.extend(bad_info_payload);
+    msgs.extend(frame_msgs(6, &good_info()));
+    write_log(&inp, &msgs);
+    let out = dir.join("out.mcap");
+    let (code, stdout, err) = kpe(&["replay", s(&inp), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    // Frame 5's camera info is undecodable, so it uses the latest good one (frame 4's).
+    assert_eq!(summary_numbers(&stdout), (7, 4, 12), "{stdout}");
+    assert!(
+        stdout.contains("2 bad calibration") && stdout.contains("1 undecodable detections"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("1 undecodable camera info/image"),
+        "{stdout}"
+    );
+    let enc = encodings(&out);
+    let secs: Vec<i32> = enc.iter().map(|e| e.header.stamp.sec).collect();
+    assert_eq!(secs, vec![100, 102, 105, 106]);
+}
+
+#[test]
+fn no_camera_info_means_every_frame_skipped_and_exit_0() {
+    let dir = common::temp_dir("replay_noinfo");
+    let inp = dir.join("in.mcap");
+    let msgs: Vec<_> = (0..5)
+        .map(|i| frame_msgs(i, &good_info()).remove(1))
+        .collect();
+    write_log(&inp, &msgs);
+    let out = dir.join("out.mcap");
+    let (code, stdout, err) = kpe(&["replay", s(&inp), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_numbers(&stdout), (5, 0, 0));
+    assert!(stdout.contains("5 no camera info"), "{stdout}");
+    assert!(encodings(&out).is_empty());
+}
+
+#[test]
+fn truncated_input_gives_a_complete_output() {
+    let dir = common::temp_dir("replay_trunc");
+    let full = dir.join("full.mcap");
+    let (code, _, err) = kpe(&[
+        "synth",
+        "--out",
+        s(&full),
+        "--frames",
+        "400",
+        "--images",
+        "--camera",
+        "nyu",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&full).expect("full");
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).expect("cut");
+    let out = dir.join("out.mcap");
+    let (code, stdout, err) = kpe(&["replay", s(&cut), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("input ended early"), "{stdout}");
+    let (_, encoded, _) = summary_numbers(&stdout);
+    assert!(encoded > 50 && encoded < 400, "{stdout}");
+    assert_eq!(encodings(&out).len() as u64, encoded);
+    // And an independent reader takes the output whole.
+    let log = common::run_peer("count_topics.py", &[s(&out)]);
+    assert!(log.contains(&format!("/kpe/encodings {encoded}")), "{log}");
+}
+
+#[test]
+fn wrong_type_on_a_topic_names_topic_and_type() {
+    let dir = common::temp_dir("replay_type");
+    let inp = dir.join("in.mcap");
+    write_log(
+        &inp,
+        &[(
+            "/detections",
+            Image::TYPE_NAME,
+            1,
+            encode(&common::image()).expect("img"),
+        )],
+    );
+    let (code, _, err) = kpe(&["replay", s(&inp), "--out", s(&dir.join("o.mcap"))]);
+    assert_eq!(code, 1);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("/detections") && err.contains("sensor_msgs/msg/Image"),
+        "{err}"
+    );
+}
+
+#[test]
+fn empty_missing_and_non_mcap_inputs_are_one_line_exit_1() {
+    let dir = common::temp_dir("replay_empty");
+    let empty = dir.join("empty.mcap");
+    std::fs::write(&empty, b"").expect("empty");
+    let text = dir.join("text.mcap");
+    std::fs::write(&text, b"this is not an mcap file at all").expect("text");
+    let missing = dir.join("missing.mcap");
+    let nometa = dir.join("bag_without_metadata");
+    std::fs::create_dir_all(&nometa).expect("dir");
+    for p in [&empty, &text, &missing, &nometa] {
+        let (code, _, err) = kpe(&["replay", s(p), "--out", s(&dir.join("o.mcap"))]);
+        assert_eq!(code, 1, "{}: {err}", p.display());
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn replay_is_deterministic_and_reads_rosbag2_folders() {
+    let dir = common::temp_dir("replay_det");
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("bag dir");
+    let inp = bag.join("bag_0.mcap");
+    let (code, _, err) = kpe(&[
+        "synth",
+        "--out",
+        s(&inp),
+        "--frames",
+        "60",
+        "--camera",
+        "fisheye",
+        "--boxes",
+        "20",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  relative_file_paths:\n    - bag_0.mcap\n",
+    )
+    .expect("metadata");
+    let outs: Vec<PathBuf> = (0..2).map(|i| dir.join(format!("out{i}.mcap"))).collect();
+    for o in &outs {
+        let (code, _, err) = kpe(&[
+            "replay",
+            s(&bag),
+            "--out",
+            s(o),
+            "--ros-args",
+            "-p",
+            "mode:=both",
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let a = std::fs::read(&outs[0]).expect("a");
+    assert_eq!(a, std::fs::read(&outs[1]).expect("b"), "two replays differ");
+    assert_eq!(encodings(&outs[0]).len(), 60);
+    // The file input gives the same output as the folder.
+    let o3 = dir.join("out3.mcap");
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&o3),
+        "--ros-args",
+        "-p",
+        "mode:=both",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(a, std::fs::read(&o3).expect("c"));
+}
+
+#[test]
+fn write_cdr_is_byte_identical_to_serde() {
+    use kpe_node::config::Parameters;
+    use kpe_node::pipeline::Pipeline;
+    let mut p = Parameters::default();
+    p.set_from_str("mode", "both").expect("mode");
+    let mut pipe = Pipeline::new(&p);
+    pipe.push_camera_info(good_info());
+    pipe.push_detections(common::detections(), 7);
+    let frame = pipe.next_frame().expect("frame");
+    let mut buf = Vec::new();
+    frame.write_cdr(&mut buf);
+    assert_eq!(buf, encode(&frame.to_message()).expect("serde"));
+    assert_eq!(
+        decode::<RoiEncodingArray>(&buf).expect("decode"),
+        frame.to_message()
+    );
+}
