@@ -10,4 +10,5 @@ pub mod geometry;
 pub mod io;
 pub mod msgs;
 pub mod pipeline;
+pub mod render;
 pub mod synth;
