@@ -94,6 +94,9 @@ enum Command {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Benchmark replay (3000 frames x 30 boxes) against reading alone and against Python.
+        #[arg(long)]
+        replay: bool,
     },
 }
 
@@ -126,7 +129,11 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 .map_err(|e| Failure::Usage(anyhow::anyhow!(e)))?;
             commands::encode::run(camera_info, &boxes, &p)
         }
-        Some(Command::Bench { json }) => commands::bench::run(*json),
+        Some(Command::Bench {
+            json,
+            replay: false,
+        }) => commands::bench::run(*json),
+        Some(Command::Bench { json, replay: true }) => commands::bench::run_replay(*json),
         Some(Command::Replay {
             input,
             out,
