@@ -359,3 +359,39 @@ fn write_cdr_is_byte_identical_to_serde() {
         frame.to_message()
     );
 }
+
+#[test]
+fn rate_and_delay_pace_by_log_time() {
+    let dir = common::temp_dir("replay_rate");
+    let inp = dir.join("in.mcap");
+    // 20 frames at 10 Hz: 1.9 s of log time.
+    let (code, _, err) = kpe(&["synth", "--out", s(&inp), "--frames", "20"]);
+    assert_eq!(code, 0, "{err}");
+    let t = std::time::Instant::now();
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&dir.join("o.mcap")),
+        "--rate",
+        "10",
+        "--delay",
+        "0.2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // Paced: at least the delay plus log time / rate (a lower bound only; never an upper one).
+    assert!(
+        t.elapsed().as_secs_f64() >= 0.2 + 1.93 / 10.0,
+        "{:?}",
+        t.elapsed()
+    );
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&dir.join("o.mcap")),
+        "--rate",
+        "0",
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

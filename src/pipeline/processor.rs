@@ -253,7 +253,11 @@ impl Pipeline {
         }
         let n = self.boxes.len();
 
-        out.header.clone_from(&f.detections.header);
+        // Field by field: a derived `clone_from` would allocate a new frame_id every frame.
+        out.header.stamp = f.detections.header.stamp;
+        out.header
+            .frame_id
+            .clone_from(&f.detections.header.frame_id);
         out.log_time = f.log_time;
         out.image_width = model.width();
         out.image_height = model.height();

@@ -1,0 +1,67 @@
+//! Steady-state frame processing allocates nothing: once warm, `Pipeline::next_frame` and
+//! `EncodedFrame::write_cdr` run without a single heap allocation (inputs are decoded first).
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use kpe_node::config::Parameters;
+use kpe_node::pipeline::Pipeline;
+
+struct Counting;
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, new) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+#[test]
+fn warm_pipeline_allocates_nothing_per_frame() {
+    for mode in ["sparse", "dense", "both"] {
+        let mut p = Parameters::default();
+        p.set_from_str("mode", mode).expect("mode");
+        let mut pipe = Pipeline::new(&p);
+        let mut info = common::camera_info();
+        info.roi = Default::default();
+        let mut buf = Vec::new();
+        for i in 0..20 {
+            let mut det = common::detections();
+            det.header.stamp.sec += i;
+            let mut inf = info.clone();
+            inf.header.stamp = det.header.stamp;
+            pipe.push_camera_info(inf);
+            pipe.push_detections(det, i as u64);
+            // Frames after the first two run armed: no allocation may happen inside.
+            ARMED.store(i >= 2, Ordering::Relaxed);
+            let frame = pipe.next_frame().expect("frame");
+            frame.write_cdr(&mut buf);
+            ARMED.store(false, Ordering::Relaxed);
+            assert!(buf.len() > 100);
+        }
+        assert_eq!(
+            ALLOCS.load(Ordering::Relaxed),
+            0,
+            "mode {mode}: allocations in warm frames"
+        );
+        assert_eq!(pipe.counters().frames_out, 20);
+    }
+}
