@@ -66,6 +66,8 @@ impl Ray {
 /// Scratch and results of [`CameraModel::rays_row`], reused across rows and frames.
 #[derive(Debug, Clone, Default)]
 pub struct RayRows {
+    /// The guess table's two rows around the current row, blended.
+    blend: Vec<[f64; 2]>,
     xd: Vec<f64>,
     yd: Vec<f64>,
     pub x: Vec<f64>,
@@ -89,8 +91,12 @@ impl RayRows {
     }
 }
 
-/// Stride in published pixels of the table of undistorted points that seeds Newton's method.
-const GUESS_STRIDE: f64 = 16.0;
+/// Finest stride (published pixels) of the table of undistorted points that seeds Newton's
+/// method: close enough that one Newton step reaches ~1e-12, so the vectorised dense path
+/// usually needs just one.
+const MIN_GUESS_STRIDE: f64 = 4.0;
+/// Largest table (16 bytes a node): 4 MiB, about 40 ms to build once per calibration.
+const MAX_GUESS_NODES: f64 = 262_144.0;
 
 /// The camera of one CameraInfo, mapping published-image pixels to rays.
 #[derive(Debug, Clone)]
@@ -103,13 +109,14 @@ pub struct CameraModel {
     cy: f64,
     distortion: Distortion,
     distortion_model: String,
-    /// Undistorted points on a coarse grid (radial-tangential lenses only): a Newton start
-    /// within a few digits of the answer, so each solve takes one or two iterations.
+    /// Undistorted points on a grid (radial-tangential lenses only): a Newton start within
+    /// a few digits of the answer, so each solve takes one or two iterations.
     guess: GuessTable,
 }
 
 #[derive(Debug, Clone, Default)]
 struct GuessTable {
+    stride: f64,
     cols: usize,
     rows: usize,
     /// `(x, y)` per node, NaN where the node is outside the model's domain.
@@ -215,13 +222,18 @@ impl CameraModel {
         let Distortion::RadialTangential(m) = &self.distortion else {
             return GuessTable::default();
         };
-        let cols = (f64::from(self.width) / GUESS_STRIDE).ceil() as usize + 1;
-        let rows = (f64::from(self.height) / GUESS_STRIDE).ceil() as usize + 1;
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let stride = MIN_GUESS_STRIDE.max((w * h / MAX_GUESS_NODES).sqrt().ceil());
+        let cols = (w / stride).ceil() as usize + 1;
+        let rows = (h / stride).ceil() as usize + 1;
         let mut points = Vec::with_capacity(cols * rows);
         for r in 0..rows {
+            let mut prev: Option<(f64, f64)> = None;
             for c in 0..cols {
-                let (xd, yd) = self.normalise(c as f64 * GUESS_STRIDE, r as f64 * GUESS_STRIDE);
-                let u = m.undistort_from(xd, yd, None);
+                let (xd, yd) = self.normalise(c as f64 * stride, r as f64 * stride);
+                // The neighbour's answer is an excellent start; the solver verifies anyway.
+                let u = m.undistort_from(xd, yd, prev);
+                prev = u.in_domain.then_some((u.ray[0], u.ray[1]));
                 points.push(if u.in_domain {
                     [u.ray[0], u.ray[1]]
                 } else {
@@ -229,14 +241,19 @@ impl CameraModel {
                 });
             }
         }
-        GuessTable { cols, rows, points }
+        GuessTable {
+            stride,
+            cols,
+            rows,
+            points,
+        }
     }
 
     /// Bilinear interpolation in the guess table, when the four nodes around `(u, v)` exist.
     #[inline(always)]
     fn guess(&self, u: f64, v: f64) -> Option<(f64, f64)> {
         let g = &self.guess;
-        let (fu, fv) = (u / GUESS_STRIDE, v / GUESS_STRIDE);
+        let (fu, fv) = (u / g.stride, v / g.stride);
         if !(fu >= 0.0 && fv >= 0.0) {
             return None;
         }
@@ -254,51 +271,74 @@ impl CameraModel {
         (x.is_finite() && y.is_finite()).then_some((x, y))
     }
 
-    /// Newton starts for a row: the two table rows around `v` are blended once, then each
-    /// pixel interpolates along the blended row. Pixels without table support start at their
-    /// distorted position.
+    /// Newton starts for a row: the two table rows around `v` are blended once (over the
+    /// columns the row spans), then each pixel interpolates along the blended row. Pixels
+    /// without table support start at their distorted position.
     #[inline(always)]
-    fn guess_row(&self, us: &[f64], v: f64, xd: &[f64], yd: &[f64], x: &mut [f64], y: &mut [f64]) {
+    fn guess_row(&self, us: &[f64], v: f64, rows: &mut RayRows) {
+        let RayRows {
+            xd,
+            yd,
+            x,
+            y,
+            blend,
+            ..
+        } = rows;
         let g = &self.guess;
-        let fv = v / GUESS_STRIDE;
+        let inv = 1.0 / g.stride;
+        let fv = v * inv;
         let r = fv.floor();
+        let b = fv - r;
+        let table_row = |rr: usize| g.points.get(rr * g.cols..(rr + 1) * g.cols);
         let usable = fv >= 0.0 && (r as usize) + 1 < g.rows;
-        let (r, b) = (r as usize, fv - r);
-        let row = |rr: usize| g.points.get(rr * g.cols..(rr + 1) * g.cols);
-        let (Some(top), Some(bottom), true) = (row(r), row(r + 1), usable) else {
+        let (Some(top), Some(bottom), true) =
+            (table_row(r as usize), table_row(r as usize + 1), usable)
+        else {
             x.copy_from_slice(xd);
             y.copy_from_slice(yd);
             return;
         };
+        // Only the columns this row of samples spans (grid rows are sorted by u).
+        let (first, last) = (
+            us.first().copied().unwrap_or(0.0),
+            us.last().copied().unwrap_or(0.0),
+        );
+        let lo = (first.min(last) * inv).floor().max(0.0) as usize;
+        let hi = ((first.max(last) * inv).floor().max(0.0) as usize + 2).min(g.cols);
+        blend.clear();
+        if lo < hi {
+            blend.extend(
+                top[lo..hi]
+                    .iter()
+                    .zip(&bottom[lo..hi])
+                    .map(|(t, bo)| [(1.0 - b) * t[0] + b * bo[0], (1.0 - b) * t[1] + b * bo[1]]),
+            );
+        }
         for ((((u, x), y), xd), yd) in us
             .iter()
             .zip(x.iter_mut())
             .zip(y.iter_mut())
-            .zip(xd)
-            .zip(yd)
+            .zip(xd.iter())
+            .zip(yd.iter())
         {
-            let fu = u / GUESS_STRIDE;
+            let fu = u * inv;
             let c = fu.floor();
             let a = fu - c;
-            let c = c as usize;
-            let (Some(t), Some(bo)) = (top.get(c..c + 2), bottom.get(c..c + 2)) else {
-                (*x, *y) = (*xd, *yd);
-                continue;
-            };
-            if fu.is_nan() || fu < 0.0 {
-                (*x, *y) = (*xd, *yd);
-                continue;
-            }
-            let lerp = |i: usize| {
-                (1.0 - b) * ((1.0 - a) * t[0][i] + a * t[1][i])
-                    + b * ((1.0 - a) * bo[0][i] + a * bo[1][i])
-            };
-            let (gx, gy) = (lerp(0), lerp(1));
-            // A NaN node (outside the model's domain) falls back to the distorted position.
-            (*x, *y) = if gx.is_finite() && gy.is_finite() {
-                (gx, gy)
+            let node = if fu >= 0.0 && c as usize >= lo {
+                blend.get(c as usize - lo..c as usize - lo + 2)
             } else {
-                (*xd, *yd)
+                None
+            };
+            let guess = node.map(|n| {
+                (
+                    (1.0 - a) * n[0][0] + a * n[1][0],
+                    (1.0 - a) * n[0][1] + a * n[1][1],
+                )
+            });
+            // A NaN node (outside the model's domain) falls back to the distorted position.
+            (*x, *y) = match guess {
+                Some((gx, gy)) if gx.is_finite() && gy.is_finite() => (gx, gy),
+                _ => (*xd, *yd),
             };
         }
     }
@@ -328,39 +368,47 @@ impl CameraModel {
     /// of pixels beyond the distortion model's fold.
     #[inline(always)]
     pub fn rays_row(&self, us: &[f64], v: f64, rows: &mut RayRows) -> u32 {
-        let n = us.len();
-        rows.resize(n);
-        let RayRows {
-            xd,
-            yd,
-            x,
-            y,
-            z,
-            in_domain,
-        } = rows;
+        rows.resize(us.len());
         let (ix, iy) = (self.inv_fx(), self.inv_fy());
         let yv = (v - self.cy) * iy;
-        for (j, u) in us.iter().enumerate() {
-            xd[j] = (u - self.cx) * ix;
-            yd[j] = yv;
+        for ((xd, yd), u) in rows.xd.iter_mut().zip(rows.yd.iter_mut()).zip(us) {
+            *xd = (u - self.cx) * ix;
+            *yd = yv;
         }
         match &self.distortion {
             Distortion::None => {
-                x.copy_from_slice(xd);
-                y.copy_from_slice(yd);
-                z.fill(1.0);
-                in_domain.fill(true);
+                rows.x.copy_from_slice(&rows.xd);
+                rows.y.copy_from_slice(&rows.yd);
+                rows.z.fill(1.0);
+                rows.in_domain.fill(true);
                 0
             }
             Distortion::RadialTangential(m) => {
-                self.guess_row(us, v, xd, yd, x, y);
-                z.fill(1.0);
+                self.guess_row(us, v, rows);
+                rows.z.fill(1.0);
+                let RayRows {
+                    xd,
+                    yd,
+                    x,
+                    y,
+                    in_domain,
+                    ..
+                } = rows;
                 m.undistort_lanes(xd, yd, x, y, in_domain)
             }
             Distortion::Equidistant(m) => {
                 let mut beyond = 0;
-                for j in 0..n {
-                    let r = m.undistort(xd[j], yd[j]);
+                let RayRows {
+                    xd,
+                    yd,
+                    x,
+                    y,
+                    z,
+                    in_domain,
+                    ..
+                } = rows;
+                for (j, (xd, yd)) in xd.iter().zip(yd.iter()).enumerate() {
+                    let r = m.undistort(*xd, *yd);
                     [x[j], y[j], z[j]] = r.ray;
                     in_domain[j] = r.in_domain;
                     beyond += u32::from(!r.in_domain);

@@ -21,6 +21,9 @@ const NEWTON_TOL: f64 = 1e-14;
 const NEWTON_MAX_ITER: usize = 30;
 /// A solve counts as converged when its residual is below this.
 const CONVERGED_TOL: f64 = 1e-12;
+/// The vectorised many-point path accepts a residual up to this (still 10x inside SPEC's
+/// 1e-9 round trip, and 1e4x below what an f32 output can show).
+const LANE_TOL: f64 = 1e-10;
 
 /// An undistorted point and whether it lies inside the model's invertible domain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,8 +234,8 @@ impl RadialTangential {
         y: &mut [f64],
         in_domain: &mut [bool],
     ) -> u32 {
-        // Two steps from a start within ~1e-4 reach f64 rounding (quadratic convergence);
-        // the check below sends any lane that did not to the careful path.
+        // One step from the table's start (within ~1e-6) reaches ~1e-12 (quadratic
+        // convergence); the check below sends any lane that did not to the careful path.
         const STEPS: usize = 2;
         let [_, _, p1, p2, ..] = self.k;
         let n = xd
@@ -281,7 +284,7 @@ impl RadialTangential {
                 let ex = xi * f + 2.0 * p1 * xi * yi + p2 * (r2 + 2.0 * xi * xi) - xd;
                 let ey = yi * f + p1 * (r2 + 2.0 * yi * yi) + 2.0 * p2 * xi * yi - yd;
                 // NaN fails both comparisons and so takes the careful path too.
-                *bad = !(ex.abs().max(ey.abs()) <= CONVERGED_TOL && r2 <= r_limit2);
+                *bad = !(ex.abs().max(ey.abs()) <= LANE_TOL && r2 <= r_limit2);
             }
             for (j, bad) in bad.iter().enumerate().take(xs.len()) {
                 let i = c * CHUNK + j;
