@@ -9,33 +9,14 @@ fn main() {
     let params = EncodingParams::default();
     let mut angles = vec![0.0f32; 10 * 30];
     let mut sparse = vec![0.0f32; params.sparse_len() * 30];
-    for mode in 0..3 {
-        let t = Instant::now();
-        let mut n = 0;
-        for _ in 0..2000 {
-            for frame in boxes.chunks_exact(30) {
-                let sp: &mut [f32] = if mode == 1 { &mut [] } else { &mut sparse };
-                if mode == 2 {
-                    for (i, b) in frame.iter().enumerate() {
-                        let _ = encode_sparse(
-                            &pin,
-                            black_box(b),
-                            &params,
-                            &mut angles[i * 10..i * 10 + 10],
-                            &mut sparse[i * 80..i * 80 + 80],
-                        );
-                    }
-                } else {
-                    let r = encode_sparse_batch(&pin, black_box(frame), &params, &mut angles, sp);
-                    black_box(&r);
-                }
-                black_box((&angles, &sparse));
-                n += 30;
-            }
+    let t = Instant::now();
+    let mut n = 0;
+    for _ in 0..6000 {
+        for frame in boxes.chunks_exact(30) {
+            let r = encode_sparse_batch(&pin, black_box(frame), &params, &mut angles, &mut sparse);
+            black_box((&r, &angles, &sparse));
+            n += 30;
         }
-        println!(
-            "mode {mode}: {:.1} ns/roi",
-            t.elapsed().as_nanos() as f64 / n as f64
-        );
     }
+    println!("{:.1} ns/roi", t.elapsed().as_nanos() as f64 / n as f64);
 }

@@ -201,12 +201,15 @@ fn sparse_batch(
             cos[i] = h;
             sin[i] = t[i] * h;
         }
-        for (qa, ang) in q
+        // All lanes' angles in one vectorisable loop, then gathered per box.
+        for qi in q.iter_mut() {
+            *qi = 2.0 * atan_unit_f32(*qi);
+        }
+        for (a, ang) in q
             .chunks_exact(6)
             .zip(angle_chunks.by_ref())
             .take(group.len())
         {
-            let a: [f32; 6] = [0, 1, 2, 3, 4, 5].map(|i| 2.0 * atan_unit_f32(qa[i]));
             ang.copy_from_slice(&[a[0], a[3], a[1], a[4], a[1], a[5], a[2], a[4], a[2], a[5]]);
         }
         if !want_sparse {
