@@ -5,7 +5,7 @@
 //! column (row) and then broadcast, which turns most of the work into memory writes. Other
 //! cameras are sampled point by point, with Newton's method seeded from the model's table.
 
-use super::sinusoids::{SinCos, ladder};
+use super::sinusoids::{SinCos, inv_sqrt, ladder};
 use super::sparse::image_coord;
 use super::{DenseLayout, EncodeStats, EncodingKind, EncodingParams, OutputLenError, check_len};
 use crate::geometry::{CameraModel, PixelBox, RayRows};
@@ -222,8 +222,8 @@ impl DenseEncoder {
                     .zip(sx.iter_mut().zip(cx.iter_mut()))
                     .zip(sy.iter_mut().zip(cy.iter_mut()))
             {
-                let ix = 1.0 / (x * x + z * z).sqrt();
-                let iy = 1.0 / (y * y + z * z).sqrt();
+                let ix = inv_sqrt(x * x + z * z);
+                let iy = inv_sqrt(y * y + z * z);
                 (*sx, *cx) = (x * ix, z * ix);
                 (*sy, *cy) = (y * iy, z * iy);
             }

@@ -48,6 +48,16 @@ impl SinCos {
     }
 }
 
+/// `1 / sqrt(x)` for a positive, f32-representable `x`, without the f64 divider: an f32 seed
+/// (24 bits) refined by two Newton steps (48, then f64 rounding: within 2 ulp).
+#[inline(always)]
+pub fn inv_sqrt(x: f64) -> f64 {
+    let mut h = f64::from(1.0 / (x as f32).sqrt());
+    h *= 1.5 - 0.5 * x * h * h;
+    h *= 1.5 - 0.5 * x * h * h;
+    h
+}
+
 /// Fills `out[k] = (sin 2^k a, cos 2^k a)` for `k < out.len()`.
 #[inline]
 pub fn ladder(first: SinCos, out: &mut [SinCos]) {
@@ -61,6 +71,18 @@ pub fn ladder(first: SinCos, out: &mut [SinCos]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inv_sqrt_is_f64_accurate() {
+        for i in 0..10_000 {
+            let x = 1e-6 + i as f64 * 0.37;
+            let want = 1.0 / x.sqrt();
+            assert!(
+                (inv_sqrt(x) - want).abs() <= 4.0 * f64::EPSILON * want,
+                "{x}"
+            );
+        }
+    }
 
     #[test]
     fn ladder_matches_direct_evaluation() {
