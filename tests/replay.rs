@@ -395,3 +395,65 @@ fn rate_and_delay_pace_by_log_time() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn replay_with_crops_fills_them_and_counts_frames_without_images() {
+    let dir = common::temp_dir("replay_crops");
+    let (with, without) = (dir.join("with.mcap"), dir.join("without.mcap"));
+    for (p, images) in [(&with, true), (&without, false)] {
+        let mut args = vec![
+            "synth",
+            "--out",
+            s(p),
+            "--frames",
+            "5",
+            "--camera",
+            "nyu",
+            "--boxes",
+            "4",
+        ];
+        if images {
+            args.push("--images");
+        }
+        let (code, _, err) = kpe(&args);
+        assert_eq!(code, 0, "{err}");
+    }
+    let crops = [
+        "--ros-args",
+        "-p",
+        "crops.enabled:=true",
+        "-p",
+        "crops.height:=16",
+        "-p",
+        "crops.width:=24",
+    ];
+    let out = dir.join("o1.mcap");
+    let mut args = vec!["replay", s(&with), "--out", s(&out)];
+    args.extend(crops);
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_numbers(&stdout).1, 5, "{stdout}");
+    for e in encodings(&out) {
+        for r in &e.rois {
+            assert_eq!(
+                (r.crop.height, r.crop.width, r.crop.encoding.as_str()),
+                (16, 24, "rgb8")
+            );
+            assert_eq!(r.crop.data.len(), 16 * 24 * 3);
+        }
+    }
+    let out2 = dir.join("o2.mcap");
+    let mut args = vec!["replay", s(&without), "--out", s(&out2)];
+    args.extend(crops);
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("frames without crops: 5 no matching image"),
+        "{stdout}"
+    );
+    assert!(
+        encodings(&out2)
+            .iter()
+            .all(|e| e.rois.iter().all(|r| r.crop.data.is_empty()))
+    );
+}

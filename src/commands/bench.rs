@@ -82,6 +82,10 @@ struct Report {
     rois_per_frame: usize,
     frame_bytes: usize,
     grids: Vec<GridReport>,
+    /// 32 crops of 224 x 224 rgb8 from a 1920 x 1080 image.
+    crops_bytes_per_s: f64,
+    crops_memcpy_bytes_per_s: f64,
+    crops_vs_memcpy: f64,
 }
 
 #[derive(Serialize)]
@@ -290,6 +294,44 @@ pub fn run_replay(json: bool) -> CmdResult {
     Ok(())
 }
 
+/// Crop throughput and memcpy over the same output size.
+fn crops_rate() -> anyhow::Result<(f64, f64)> {
+    use crate::encoding::{CropSource, DenseLayout, DenseShape};
+    use crate::msgs::sensor_msgs::Image;
+    let (w, h) = (1920usize, 1080usize);
+    let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
+    let img = Image {
+        width: w as u32,
+        height: h as u32,
+        encoding: "rgb8".into(),
+        step: (w * 3) as u32,
+        data,
+        ..Image::default()
+    };
+    let src = CropSource::new(&img)?;
+    let boxes = bench_boxes(32, w as f64, h as f64);
+    let shape = DenseShape {
+        height: 224,
+        width: 224,
+        align_corners: false,
+        layout: DenseLayout::Chw,
+    };
+    let n = src.crop_len(&shape);
+    let mut out = vec![0u8; n * boxes.len()];
+    let mut scratch = crate::encoding::CropScratch::default();
+    let rate = best_rate(REPS, MIN_TIME, || {
+        for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(n)) {
+            if src.crop(b, &shape, chunk, &mut scratch).is_err() {
+                return 0;
+            }
+        }
+        black_box(&mut out);
+        out.len() as u64
+    });
+    let copy = memcpy_rate(out.len() / 4);
+    Ok((rate, copy))
+}
+
 pub fn run(json: bool) -> CmdResult {
     let pin = CameraModel::new(&kitti_camera(false), LensMode::Auto, false)?;
     let dist = CameraModel::new(&kitti_camera(true), LensMode::Auto, false)?;
@@ -313,6 +355,7 @@ pub fn run(json: bool) -> CmdResult {
         .map(|g| grid(&pin, &dist, frame, *g))
         .collect();
     let g32 = &grids[0];
+    let (crops_bytes_per_s, crops_memcpy_bytes_per_s) = crops_rate()?;
     let report = Report {
         sparse_ns_per_roi: 1e9 / rois_per_s,
         dense_bytes_per_s: g32.dense_bytes_per_s,
@@ -324,6 +367,9 @@ pub fn run(json: bool) -> CmdResult {
         rois_per_frame: ROIS_PER_FRAME,
         frame_bytes: g32.frame_bytes,
         grids,
+        crops_bytes_per_s,
+        crops_memcpy_bytes_per_s,
+        crops_vs_memcpy: crops_bytes_per_s / crops_memcpy_bytes_per_s,
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -347,6 +393,12 @@ pub fn run(json: bool) -> CmdResult {
                 gb(g.memcpy_bytes_per_s)
             );
         }
+        println!(
+            "crops 32 x 224x224 rgb8 from 1920x1080: {:6.2} GB/s ({:.2}x memcpy of {:6.2} GB/s)",
+            report.crops_bytes_per_s / 1e9,
+            report.crops_vs_memcpy,
+            report.crops_memcpy_bytes_per_s / 1e9
+        );
     }
     Ok(())
 }

@@ -54,7 +54,6 @@ impl ReplaySummary {
         let skips: Vec<String> = [
             ("no camera info", c.skipped_no_camera_info),
             ("bad calibration", c.skipped_bad_calibration),
-            ("no image", c.skipped_no_image),
             ("undecodable detections", c.skipped_bad_payload),
             ("out of order", c.out_of_order),
         ]
@@ -87,6 +86,12 @@ impl ReplaySummary {
                 drops.join(", ")
             }
         );
+        if c.crops_no_image + c.crops_failed > 0 {
+            println!(
+                "frames without crops: {} no matching image, {} image not croppable",
+                c.crops_no_image, c.crops_failed
+            );
+        }
         if c.inputs_bad_payload + c.queue_drops + c.points_beyond_fold > 0 {
             println!(
                 "also: {} undecodable camera info/image messages, {} queue drops, {} sample points beyond a lens fold",

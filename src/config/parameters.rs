@@ -361,12 +361,6 @@ impl Parameters {
         if self.encoding.kind == EncodingKind::Camconv && self.mode.sparse() {
             return Err(err("encoding", "camconv is dense-only: set mode to dense"));
         }
-        if self.crops_enabled {
-            return Err(err(
-                "crops.enabled",
-                "crops are not available in this version of kpe_node",
-            ));
-        }
         Ok(())
     }
 

@@ -28,9 +28,10 @@ pub struct DenseEncoder {
     cy: Vec<f64>,
 }
 
-/// Sample positions of a grid axis over `[lo, hi]` with `n` samples.
+/// Position of sample `i` of `n` along a grid axis over `[lo, hi]` (SPEC §3); crops use the
+/// same function, so crop pixels and dense samples are the same points.
 #[inline]
-fn sample(lo: f64, hi: f64, n: u32, i: u32, align_corners: bool) -> f64 {
+pub fn sample(lo: f64, hi: f64, n: u32, i: u32, align_corners: bool) -> f64 {
     if align_corners {
         if n == 1 {
             (lo + hi) / 2.0

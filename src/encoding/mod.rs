@@ -4,13 +4,15 @@
 //! a ROS message field or an iceoryx2 shared-memory loan. Values are computed in f64 and
 //! rounded once to f32.
 
+mod crop;
 mod dense;
 mod fast_atan;
 mod params;
 mod sinusoids;
 mod sparse;
 
-pub use dense::DenseEncoder;
+pub use crop::{CropError, CropScratch, CropSource, PixelFormat};
+pub use dense::{DenseEncoder, sample as grid_sample};
 pub use fast_atan::atan2 as fast_atan2;
 pub use params::{
     DenseLayout, DenseShape, EncodingKind, EncodingParams, ParamsError, SparsePoints,

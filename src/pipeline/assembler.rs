@@ -171,9 +171,10 @@ impl FrameAssembler {
                     Verdict::Drop
                 }
                 (None, _, _) => Verdict::Wait,
+                // The image will not come: publish the encodings without crops.
                 (Some(_), true, None) if image_hopeless || self.finished => {
-                    c.skipped_no_image += 1;
-                    Verdict::Drop
+                    c.crops_no_image += 1;
+                    Verdict::Ready
                 }
                 (Some(_), true, None) => Verdict::Wait,
                 _ => Verdict::Ready,
@@ -284,7 +285,8 @@ mod tests {
         assert_eq!(f.log_time, 2);
         assert!(f.image.is_some());
         a.finish();
-        assert!(a.pop_ready(&mut c).is_none());
-        assert_eq!(c.skipped_no_image, 1);
+        let f = a.pop_ready(&mut c).expect("frame 3, without an image");
+        assert!(f.image.is_none());
+        assert_eq!(c.crops_no_image, 1);
     }
 }

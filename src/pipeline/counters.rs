@@ -22,8 +22,10 @@ pub struct Counters {
     pub skipped_no_camera_info: u64,
     /// Frames skipped: their camera info is not a usable calibration.
     pub skipped_bad_calibration: u64,
-    /// Frames skipped: crops are on and no image matched the stamp.
-    pub skipped_no_image: u64,
+    /// Frames published without crops: crops are on and no image matched the stamp.
+    pub crops_no_image: u64,
+    /// Frames published without crops: the image could not be cropped (encoding, layout).
+    pub crops_failed: u64,
     /// Detection messages that could not be decoded.
     pub skipped_bad_payload: u64,
     /// Camera info or image messages that could not be decoded.
@@ -41,7 +43,6 @@ impl Counters {
     pub fn skipped(&self) -> u64 {
         self.skipped_no_camera_info
             + self.skipped_bad_calibration
-            + self.skipped_no_image
             + self.skipped_bad_payload
             + self.out_of_order
     }
@@ -59,7 +60,8 @@ impl Counters {
             ("boxes_over_limit", self.boxes_over_limit),
             ("skipped_no_camera_info", self.skipped_no_camera_info),
             ("skipped_bad_calibration", self.skipped_bad_calibration),
-            ("skipped_no_image", self.skipped_no_image),
+            ("crops_no_image", self.crops_no_image),
+            ("crops_failed", self.crops_failed),
             ("skipped_bad_payload", self.skipped_bad_payload),
             ("inputs_bad_payload", self.inputs_bad_payload),
             ("queue_drops", self.queue_drops),

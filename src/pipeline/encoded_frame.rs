@@ -1,7 +1,7 @@
 //! `EncodedFrame`: one frame's encodings in flat, reusable blocks (the layout shared memory
 //! wants), and their ROS message form, written as CDR straight from the blocks.
 
-use crate::encoding::{DenseLayout, EncodingKind};
+use crate::encoding::{DenseLayout, EncodingKind, PixelFormat};
 use crate::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
@@ -48,11 +48,43 @@ pub struct EncodedFrame {
     pub angles: Vec<f32>,
     pub sparse: Vec<f32>,
     pub dense: Vec<f32>,
+    /// Crops, `crop_len()` bytes per ROI; empty when crops are off or missing this frame.
+    pub crops: Vec<u8>,
+    pub crop_format: Option<PixelFormat>,
+    /// The image's encoding name as received, and its byte order (mono16).
+    pub crop_encoding: String,
+    pub crop_big_endian: bool,
+    pub crop_height: u32,
+    pub crop_width: u32,
 }
 
 impl EncodedFrame {
     pub fn rois(&self) -> &[RoiRecord] {
         &self.records[..self.num_rois]
+    }
+
+    /// Bytes per ROI of the crops block (0 without crops).
+    pub fn crop_len(&self) -> usize {
+        self.crop_format.map_or(0, |f| {
+            self.crop_height as usize * self.crop_width as usize * f.bytes_per_pixel()
+        })
+    }
+
+    /// The crop of ROI `i` as a sensor_msgs/Image (empty without crops).
+    fn crop_image(&self, i: usize) -> Image {
+        let n = self.crop_len();
+        match self.crop_format {
+            Some(f) if n > 0 => Image {
+                header: self.header.clone(),
+                height: self.crop_height,
+                width: self.crop_width,
+                encoding: self.crop_encoding.clone(),
+                is_bigendian: u8::from(self.crop_big_endian),
+                step: self.crop_width * f.bytes_per_pixel() as u32,
+                data: self.crops[i * n..(i + 1) * n].to_vec(),
+            },
+            _ => Image::default(),
+        }
     }
 
     pub fn dense_len(&self) -> usize {
@@ -91,7 +123,7 @@ impl EncodedFrame {
                     dense_height: self.dense_height,
                     dense_width: self.dense_width,
                     dense: self.dense[i * d..(i + 1) * d].to_vec(),
-                    crop: Image::default(),
+                    crop: self.crop_image(i),
                 })
                 .collect(),
         }
@@ -129,14 +161,28 @@ impl EncodedFrame {
             w.u32(self.dense_height);
             w.u32(self.dense_width);
             w.f32s(&self.dense[i * d..(i + 1) * d]);
-            // An empty sensor_msgs/Image: header, 0 x 0, "", 0, step 0, no data.
-            w.header(&Header::default());
-            w.u32(0);
-            w.u32(0);
-            w.string("");
-            w.u8(0);
-            w.u32(0);
-            w.u32(0);
+            // The crop as a sensor_msgs/Image (empty: 0 x 0, "", no data).
+            let n = self.crop_len();
+            match self.crop_format {
+                Some(f) if n > 0 => {
+                    w.header(&self.header);
+                    w.u32(self.crop_height);
+                    w.u32(self.crop_width);
+                    w.string(&self.crop_encoding);
+                    w.u8(u8::from(self.crop_big_endian));
+                    w.u32(self.crop_width * f.bytes_per_pixel() as u32);
+                    w.bytes(&self.crops[i * n..(i + 1) * n]);
+                }
+                _ => {
+                    w.header(&Header::default());
+                    w.u32(0);
+                    w.u32(0);
+                    w.string("");
+                    w.u8(0);
+                    w.u32(0);
+                    w.u32(0);
+                }
+            }
         }
     }
 }
@@ -172,6 +218,10 @@ impl CdrWriter<'_> {
         self.u32(s.len() as u32 + 1);
         self.buf.extend_from_slice(s.as_bytes());
         self.buf.push(0);
+    }
+    fn bytes(&mut self, v: &[u8]) {
+        self.u32(v.len() as u32);
+        self.buf.extend_from_slice(v);
     }
     fn f32s(&mut self, v: &[f32]) {
         self.u32(v.len() as u32);

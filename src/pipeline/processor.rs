@@ -7,7 +7,7 @@ use super::assembler::{AssembledFrame, FrameAssembler};
 use super::counters::Counters;
 use super::encoded_frame::{EncodedFrame, RoiRecord};
 use crate::config::Parameters;
-use crate::encoding::{DenseEncoder, EncodingParams, encode_sparse_batch};
+use crate::encoding::{CropScratch, CropSource, DenseEncoder, EncodingParams, encode_sparse_batch};
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
@@ -77,6 +77,7 @@ pub struct Pipeline {
     assembler: FrameAssembler,
     cache: CameraModelCache,
     dense: DenseEncoder,
+    crop_scratch: CropScratch,
     boxes: Vec<PixelBox>,
     frame: EncodedFrame,
     counters: Counters,
@@ -97,6 +98,7 @@ impl Pipeline {
             ),
             cache: CameraModelCache::default(),
             dense: DenseEncoder::new(),
+            crop_scratch: CropScratch::default(),
             boxes: Vec::new(),
             frame: EncodedFrame::default(),
             counters: Counters::default(),
@@ -186,6 +188,42 @@ impl Pipeline {
         }
     }
 
+    /// Crops of every ROI, when crops are on and the frame has an image that can be cropped.
+    fn crops(&mut self, f: &AssembledFrame) {
+        let out = &mut self.frame;
+        out.crop_format = None;
+        out.crops.clear();
+        (out.crop_height, out.crop_width) = (0, 0);
+        if !self.params.crops_enabled {
+            return;
+        }
+        let Some(img) = &f.image else { return };
+        let src = match CropSource::new(img) {
+            Ok(s) => s,
+            Err(e) => {
+                self.counters.crops_failed += 1;
+                self.last_problem = Some(format!("no crops: {e}"));
+                return;
+            }
+        };
+        let shape = self.params.dense_shape();
+        let n = src.crop_len(&shape);
+        out.crops.resize(n * self.boxes.len(), 0);
+        for (b, chunk) in self.boxes.iter().zip(out.crops.chunks_exact_mut(n.max(1))) {
+            if let Err(e) = src.crop(b, &shape, chunk, &mut self.crop_scratch) {
+                self.counters.crops_failed += 1;
+                self.last_problem = Some(format!("no crops: {e}"));
+                out.crops.clear();
+                return;
+            }
+        }
+        out.crop_format = Some(src.format);
+        out.crop_encoding.clear();
+        out.crop_encoding.push_str(&img.encoding);
+        out.crop_big_endian = src.is_big_endian();
+        (out.crop_height, out.crop_width) = (shape.height, shape.width);
+    }
+
     fn encode(&mut self, f: &AssembledFrame) -> bool {
         let model = match self.cache.get(
             &f.camera_info,
@@ -203,7 +241,13 @@ impl Pipeline {
         let enc = &self.enc;
         let sparse_len = if p.mode.sparse() { enc.sparse_len() } else { 0 };
         let dense_len = if p.mode.dense() { enc.dense_len() } else { 0 };
-        let per_roi_bytes = 4 * (10 + sparse_len + dense_len) as u64 + 96;
+        let crop_shape = p.dense_shape();
+        let crop_max = if p.crops_enabled {
+            4 * u64::from(crop_shape.height) * u64::from(crop_shape.width)
+        } else {
+            0
+        };
+        let per_roi_bytes = 4 * (10 + sparse_len + dense_len) as u64 + crop_max + 96;
 
         // Boxes: validated, clipped, capped.
         self.boxes.clear();
@@ -303,6 +347,7 @@ impl Pipeline {
             }
         }
         self.counters.points_beyond_fold += fold;
+        self.crops(f);
         self.counters.frames_out += 1;
         self.counters.rois_encoded += n as u64;
         true

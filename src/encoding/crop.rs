@@ -1,0 +1,326 @@
+//! Resized crops: the image sampled bilinearly at exactly the dense grid's points (SPEC §3),
+//! so crop pixel (i, j) and dense sample (i, j) are the same point of the image.
+//!
+//! Pixel centres are at integer coordinates (ROS/OpenCV), so the value at `(u, v)` blends the
+//! four pixels around it; coordinates outside the image clamp to the border pixels.
+//! Integer channels round to nearest. Written by hand: no image crate resizes at arbitrary
+//! sample points into a caller's buffer.
+
+use thiserror::Error;
+
+use super::dense::sample;
+use super::{DenseShape, OutputLenError};
+use crate::geometry::PixelBox;
+use crate::msgs::sensor_msgs::Image;
+
+/// Why an image cannot be cropped. The frame's encodings are still published.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CropError {
+    #[error(
+        "image encoding {0:?} is not supported for crops (mono8, mono16, rgb8, bgr8, rgba8, bgra8)"
+    )]
+    UnsupportedEncoding(String),
+    #[error(
+        "image {width}x{height} with step {step} does not fit its {len} data bytes (pixel size {pixel})"
+    )]
+    BadLayout {
+        width: u32,
+        height: u32,
+        step: u32,
+        len: usize,
+        pixel: usize,
+    },
+    #[error(transparent)]
+    OutputLen(#[from] OutputLenError),
+}
+
+/// The pixel formats crops keep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelFormat {
+    Mono8,
+    Mono16,
+    Rgb8,
+    Bgr8,
+    Rgba8,
+    Bgra8,
+}
+
+impl PixelFormat {
+    pub fn from_encoding(e: &str) -> Option<Self> {
+        Some(match e {
+            "mono8" | "8UC1" => PixelFormat::Mono8,
+            "mono16" | "16UC1" => PixelFormat::Mono16,
+            "rgb8" => PixelFormat::Rgb8,
+            "bgr8" | "8UC3" => PixelFormat::Bgr8,
+            "rgba8" => PixelFormat::Rgba8,
+            "bgra8" | "8UC4" => PixelFormat::Bgra8,
+            _ => return None,
+        })
+    }
+    /// Channels per pixel.
+    pub fn channels(self) -> usize {
+        match self {
+            PixelFormat::Mono8 | PixelFormat::Mono16 => 1,
+            PixelFormat::Rgb8 | PixelFormat::Bgr8 => 3,
+            PixelFormat::Rgba8 | PixelFormat::Bgra8 => 4,
+        }
+    }
+    pub fn bytes_per_pixel(self) -> usize {
+        match self {
+            PixelFormat::Mono16 => 2,
+            other => other.channels(),
+        }
+    }
+    /// The code of the shared-memory frame header (SPEC §6).
+    pub fn code(self) -> u32 {
+        match self {
+            PixelFormat::Mono8 => 1,
+            PixelFormat::Rgb8 => 2,
+            PixelFormat::Bgr8 => 3,
+            PixelFormat::Rgba8 => 4,
+            PixelFormat::Bgra8 => 5,
+            PixelFormat::Mono16 => 6,
+        }
+    }
+}
+
+/// A validated view of an image for cropping.
+#[derive(Debug, Clone, Copy)]
+pub struct CropSource<'a> {
+    pub format: PixelFormat,
+    width: usize,
+    height: usize,
+    step: usize,
+    big_endian: bool,
+    data: &'a [u8],
+}
+
+impl<'a> CropSource<'a> {
+    /// Checks the encoding and that `step` and `data` hold every row (padding allowed).
+    pub fn new(img: &'a Image) -> Result<Self, CropError> {
+        let format = PixelFormat::from_encoding(&img.encoding)
+            .ok_or_else(|| CropError::UnsupportedEncoding(img.encoding.clone()))?;
+        let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
+        let pixel = format.bytes_per_pixel();
+        let fits = w > 0
+            && h > 0
+            && step >= w * pixel
+            && (h - 1)
+                .checked_mul(step)
+                .and_then(|n| n.checked_add(w * pixel))
+                .is_some_and(|n| n <= img.data.len());
+        if !fits {
+            return Err(CropError::BadLayout {
+                width: img.width,
+                height: img.height,
+                step: img.step,
+                len: img.data.len(),
+                pixel,
+            });
+        }
+        Ok(Self {
+            format,
+            width: w,
+            height: h,
+            step,
+            big_endian: img.is_bigendian != 0,
+            data: &img.data,
+        })
+    }
+
+    pub fn is_big_endian(&self) -> bool {
+        self.big_endian
+    }
+
+    /// Bytes of one crop of `shape`.
+    pub fn crop_len(&self, shape: &DenseShape) -> usize {
+        shape.height as usize * shape.width as usize * self.format.bytes_per_pixel()
+    }
+
+    /// Writes the crop of box `b` on the grid `shape` (the crop's pixel grid) into `out`,
+    /// row-major, in the source's pixel format (and byte order, for mono16). `scratch` is
+    /// reused across calls.
+    ///
+    /// Separable: each crop row first blends its two source rows over the columns the box
+    /// spans (a contiguous, vectorised pass), then each pixel blends two entries of that.
+    pub fn crop(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) -> Result<(), CropError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.crop_avx2(b, shape, out, scratch) };
+        }
+        self.crop_impl(b, shape, out, scratch)
+    }
+
+    /// The same code compiled for AVX2 (bit-identical: no fused multiply-adds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn crop_avx2(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) -> Result<(), CropError> {
+        self.crop_impl(b, shape, out, scratch)
+    }
+
+    #[inline(always)]
+    fn crop_impl(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) -> Result<(), CropError> {
+        let len = self.crop_len(shape);
+        if out.len() != len {
+            return Err(OutputLenError {
+                expected: len,
+                got: out.len(),
+            }
+            .into());
+        }
+        let CropScratch { taps, row } = scratch;
+        taps.clear();
+        let wm = (self.width - 1) as f64;
+        taps.extend((0..shape.width).map(|j| {
+            Tap::new(
+                sample(b.x_min, b.x_max, shape.width, j, shape.align_corners),
+                wm,
+            )
+        }));
+        let lo = taps.iter().map(|t| t.i0).min().unwrap_or(0);
+        let hi = taps.iter().map(|t| t.i1).max().unwrap_or(0);
+        let ch = self.format.channels();
+        let bpp = self.format.bytes_per_pixel();
+        // Tap indices relative to the span, in channel units.
+        for t in taps.iter_mut() {
+            t.i0 = (t.i0 - lo) * ch;
+            t.i1 = (t.i1 - lo) * ch;
+        }
+        let span = (hi - lo + 1) * ch;
+        row.resize(span, 0.0);
+        let hm = (self.height - 1) as f64;
+        for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
+            let t = Tap::new(
+                sample(
+                    b.y_min,
+                    b.y_max,
+                    shape.height,
+                    i as u32,
+                    shape.align_corners,
+                ),
+                hm,
+            );
+            let bytes = lo * bpp..(hi + 1) * bpp;
+            let (Some(r0), Some(r1)) = (
+                self.data
+                    .get(t.i0 * self.step..)
+                    .and_then(|r| r.get(bytes.clone())),
+                self.data.get(t.i1 * self.step..).and_then(|r| r.get(bytes)),
+            ) else {
+                continue; // unreachable after CropSource::new's checks
+            };
+            if self.format == PixelFormat::Mono16 {
+                let be = self.big_endian;
+                let px = |p: &[u8]| {
+                    f32::from(if be {
+                        u16::from_be_bytes([p[0], p[1]])
+                    } else {
+                        u16::from_le_bytes([p[0], p[1]])
+                    })
+                };
+                for ((d, a), b) in row
+                    .iter_mut()
+                    .zip(r0.chunks_exact(2))
+                    .zip(r1.chunks_exact(2))
+                {
+                    let (a, b) = (px(a), px(b));
+                    *d = a + t.w * (b - a);
+                }
+            } else {
+                for ((d, a), b) in row.iter_mut().zip(r0).zip(r1) {
+                    let (a, b) = (f32::from(*a), f32::from(*b));
+                    *d = a + t.w * (b - a);
+                }
+            }
+            match self.format {
+                PixelFormat::Mono8 => blend_row::<1>(row, taps, out_row),
+                PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row::<3>(row, taps, out_row),
+                PixelFormat::Rgba8 | PixelFormat::Bgra8 => blend_row::<4>(row, taps, out_row),
+                PixelFormat::Mono16 => {
+                    for (px, t) in out_row.chunks_exact_mut(2).zip(taps.iter()) {
+                        let (Some(a), Some(b)) = (row.get(t.i0), row.get(t.i1)) else {
+                            continue;
+                        };
+                        let v = round_bits(a + t.w * (b - a)) as u16;
+                        px.copy_from_slice(&if self.big_endian {
+                            v.to_be_bytes()
+                        } else {
+                            v.to_le_bytes()
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reusable scratch space of [`CropSource::crop`].
+#[derive(Debug, Clone, Default)]
+pub struct CropScratch {
+    taps: Vec<Tap>,
+    row: Vec<f32>,
+}
+
+/// One bilinear tap along an axis: the two pixels around a coordinate and the weight of the
+/// second, with the coordinate clamped to the image (border pixels repeat outside it).
+#[derive(Debug, Clone, Copy, Default)]
+struct Tap {
+    i0: usize,
+    i1: usize,
+    w: f32,
+}
+
+impl Tap {
+    fn new(t: f64, max: f64) -> Self {
+        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, max) };
+        let i0 = t.floor();
+        let i1 = (i0 + 1.0).min(max);
+        Self {
+            i0: i0 as usize,
+            i1: i1 as usize,
+            w: (t - i0) as f32,
+        }
+    }
+}
+
+/// Rounds `v` in [0, 2^22) to the nearest integer (ties to even) without a float-to-int
+/// conversion: adding 1.5 * 2^23 leaves the integer in the low mantissa bits. Branch-free,
+/// so the horizontal pass vectorises.
+#[inline(always)]
+fn round_bits(v: f32) -> u32 {
+    (v + 12_582_912.0).to_bits() & 0x003F_FFFF
+}
+
+/// The horizontal pass for 8-bit formats with `C` channels.
+#[inline(always)]
+fn blend_row<const C: usize>(row: &[f32], taps: &[Tap], out: &mut [u8]) {
+    for (px, t) in out.chunks_exact_mut(C).zip(taps) {
+        let (Some(a), Some(b)) = (row.get(t.i0..t.i0 + C), row.get(t.i1..t.i1 + C)) else {
+            continue;
+        };
+        for c in 0..C {
+            // Inputs are 0..=255 and the weight in [0, 1]: the blend stays in range.
+            px[c] = round_bits(a[c] + t.w * (b[c] - a[c])) as u8;
+        }
+    }
+}

@@ -1,0 +1,241 @@
+//! Crops: bilinear samples at exactly the dense grid's points, in every supported encoding,
+//! with padded rows and big-endian mono16; unsupported encodings are diagnosed, encodings go on.
+
+mod common;
+
+use kpe_node::config::Parameters;
+use kpe_node::encoding::{CropScratch, CropSource, DenseLayout, DenseShape};
+use kpe_node::geometry::PixelBox;
+use kpe_node::msgs::sensor_msgs::Image;
+use kpe_node::pipeline::Pipeline;
+
+const W: u32 = 64;
+const H: u32 = 48;
+
+/// Channel `c` of the affine test image at `(u, v)`, for 8-bit or 16-bit formats.
+fn affine(c: usize, u: f64, v: f64, wide: bool) -> f64 {
+    // Integer coefficients: the pixels hold the function exactly.
+    if wide {
+        500.0 * u + 300.0 * v + 1000.0 + 7.0 * c as f64
+    } else {
+        2.0 * u + v + 10.0 + 5.0 * c as f64
+    }
+}
+
+/// An image whose pixel (x, y) holds `affine(c, x, y)`, with `pad` bytes after every row.
+fn image(encoding: &str, channels: usize, wide: bool, big_endian: bool, pad: usize) -> Image {
+    let bpp = if wide { 2 } else { channels };
+    let step = W as usize * bpp + pad;
+    let mut data = vec![0xAAu8; step * H as usize];
+    for y in 0..H as usize {
+        for x in 0..W as usize {
+            for c in 0..channels {
+                let v = affine(c, x as f64, y as f64, wide);
+                let at = y * step + x * bpp;
+                if wide {
+                    let b = if big_endian {
+                        (v as u16).to_be_bytes()
+                    } else {
+                        (v as u16).to_le_bytes()
+                    };
+                    data[at..at + 2].copy_from_slice(&b);
+                } else {
+                    data[at + c] = v as u8;
+                }
+            }
+        }
+    }
+    Image {
+        height: H,
+        width: W,
+        encoding: encoding.into(),
+        is_bigendian: u8::from(big_endian),
+        step: step as u32,
+        data,
+        ..Image::default()
+    }
+}
+
+/// SPEC §3's sample position, written here.
+fn pos(lo: f64, hi: f64, n: u32, i: u32, align: bool) -> f64 {
+    match (align, n) {
+        (true, 1) => (lo + hi) / 2.0,
+        (true, _) => lo + f64::from(i) * (hi - lo) / f64::from(n - 1),
+        (false, _) => lo + (f64::from(i) + 0.5) * (hi - lo) / f64::from(n),
+    }
+}
+
+#[test]
+fn affine_images_crop_exactly_at_the_grid_points() {
+    let cases = [
+        ("mono8", 1, false, false),
+        ("rgb8", 3, false, false),
+        ("bgr8", 3, false, false),
+        ("rgba8", 4, false, false),
+        ("bgra8", 4, false, false),
+        ("mono16", 1, true, false),
+        ("mono16", 1, true, true),
+    ];
+    let b = PixelBox::from_corners(5.3, 4.7, 50.2, 40.9);
+    let mut taps = CropScratch::default();
+    for (enc, ch, wide, be) in cases {
+        for pad in [0, 5] {
+            for align in [false, true] {
+                let img = image(enc, ch, wide, be, pad);
+                let src = CropSource::new(&img).expect("croppable");
+                let shape = DenseShape {
+                    height: 7,
+                    width: 9,
+                    align_corners: align,
+                    layout: DenseLayout::Chw,
+                };
+                let mut out = vec![0u8; src.crop_len(&shape)];
+                src.crop(&b, &shape, &mut out, &mut taps).expect("crop");
+                let bpp = if wide { 2 } else { ch };
+                for i in 0..7 {
+                    for j in 0..9 {
+                        let (u, v) = (
+                            pos(b.x_min, b.x_max, 9, j, align),
+                            pos(b.y_min, b.y_max, 7, i, align),
+                        );
+                        for c in 0..ch {
+                            let at = (i as usize * 9 + j as usize) * bpp;
+                            let got = if wide {
+                                let p = [out[at], out[at + 1]];
+                                f64::from(if be {
+                                    u16::from_be_bytes(p)
+                                } else {
+                                    u16::from_le_bytes(p)
+                                })
+                            } else {
+                                f64::from(out[at + c])
+                            };
+                            let want = affine(c, u, v, wide);
+                            assert!(
+                                (got - want).abs() <= 0.5 + 1e-2,
+                                "{enc} be={be} pad={pad} align={align} ({i},{j}) c{c}: {got} vs {want}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn samples_outside_the_image_clamp_to_the_border() {
+    let img = image("mono8", 1, false, false, 0);
+    let src = CropSource::new(&img).expect("croppable");
+    let b = PixelBox::from_corners(-10.0, -6.0, 80.0, 60.0);
+    let shape = DenseShape {
+        height: 5,
+        width: 5,
+        align_corners: true,
+        layout: DenseLayout::Chw,
+    };
+    let mut out = vec![0u8; 25];
+    src.crop(&b, &shape, &mut out, &mut CropScratch::default())
+        .expect("crop");
+    for i in 0..5 {
+        for j in 0..5 {
+            let u = pos(b.x_min, b.x_max, 5, j, true).clamp(0.0, f64::from(W - 1));
+            let v = pos(b.y_min, b.y_max, 5, i, true).clamp(0.0, f64::from(H - 1));
+            assert!((f64::from(out[(i * 5 + j) as usize]) - affine(0, u, v, false)).abs() <= 0.51);
+        }
+    }
+}
+
+#[test]
+fn bad_images_are_errors_not_panics() {
+    let mut img = image("mono8", 1, false, false, 0);
+    img.data.truncate(100);
+    assert!(CropSource::new(&img).is_err());
+    let mut img = image("rgb8", 3, false, false, 0);
+    img.step = 10;
+    assert!(CropSource::new(&img).is_err());
+    let mut img = image("rgb8", 3, false, false, 0);
+    img.step = u32::MAX;
+    assert!(CropSource::new(&img).is_err());
+    assert!(CropSource::new(&image("yuv422", 2, false, false, 0)).is_err());
+    assert!(CropSource::new(&Image::default()).is_err());
+}
+
+fn pipeline_frame(
+    encoding: &str,
+) -> (
+    kpe_node::msgs::kpe_msgs::RoiEncodingArray,
+    kpe_node::pipeline::Counters,
+) {
+    let mut p = Parameters::default();
+    for (k, v) in [
+        ("mode", "both"),
+        ("crops.enabled", "true"),
+        ("crops.height", "6"),
+        ("crops.width", "8"),
+    ] {
+        p.set_from_str(k, v).expect(k);
+    }
+    let mut pipe = Pipeline::new(&p);
+    let mut info = common::camera_info();
+    info.roi = Default::default();
+    (info.binning_x, info.binning_y, info.width, info.height) = (1, 1, W, H);
+    info.d = vec![0.0; 5];
+    info.k = [40.0, 0.0, 31.0, 0.0, 40.0, 23.0, 0.0, 0.0, 1.0];
+    let mut det = common::detections();
+    for (n, d) in det.detections.iter_mut().enumerate() {
+        d.bbox.center.position.x = 20.0 + 8.0 * n as f64;
+        d.bbox.center.position.y = 24.0;
+        (d.bbox.size_x, d.bbox.size_y, d.bbox.center.theta) = (12.0, 10.0, 0.0);
+    }
+    let mut img = image(encoding, 1, true, false, 0);
+    img.header = det.header.clone();
+    info.header = det.header.clone();
+    pipe.push_camera_info(info);
+    pipe.push_image_cdr(&kpe_node::msgs::encode(&img).expect("img"));
+    pipe.push_detections(det, 1);
+    pipe.finish();
+    let frame = pipe.next_frame().expect("frame").to_message();
+    (frame, pipe.counters().clone())
+}
+
+#[test]
+fn crop_pixels_and_dense_samples_are_the_same_points() {
+    let (frame, c) = pipeline_frame("mono16");
+    assert_eq!(c.crops_failed + c.crops_no_image, 0);
+    for roi in &frame.rois {
+        let crop = &roi.crop;
+        assert_eq!(
+            (crop.height, crop.width, crop.encoding.as_str(), crop.step),
+            (6, 8, "mono16", 16)
+        );
+        assert_eq!(crop.header, frame.header);
+        assert_eq!((roi.dense_height, roi.dense_width), (6, 8));
+        for i in 0..6 {
+            for j in 0..8 {
+                // The crop holds 500 u + 300 v + 1000; solve for the sample's u and v ...
+                let at = 2 * (i * 8 + j);
+                let val = f64::from(u16::from_le_bytes([crop.data[at], crop.data[at + 1]]));
+                let v = pos(roi.y_min, roi.y_max, 6, i as u32, false);
+                let u = (val - 1000.0 - 300.0 * v) / 500.0;
+                assert!((u - pos(roi.x_min, roi.x_max, 8, j as u32, false)).abs() < 2e-3);
+                // ... and the dense encoding at the same index is the angle of that u.
+                let dense_sin_x = f64::from(roi.dense[i * 8 + j]);
+                assert!((dense_sin_x - ((u - 31.0) / 40.0).atan().sin()).abs() < 1e-4);
+            }
+        }
+    }
+}
+
+#[test]
+fn unsupported_encoding_is_diagnosed_and_encodings_still_published() {
+    let (frame, c) = pipeline_frame("yuv422");
+    assert_eq!(c.crops_failed, 1);
+    assert_eq!(frame.rois.len(), 3);
+    assert!(
+        frame
+            .rois
+            .iter()
+            .all(|r| r.crop.data.is_empty() && r.sparse.len() == 80 && r.dense.len() == 16 * 48)
+    );
+}
