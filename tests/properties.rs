@@ -256,6 +256,8 @@ impl Reference {
             {
                 t_max += 1e-3;
             }
+            // Rays end at the backward axis: angles past pi wrap around.
+            let t_max = t_max.min(std::f64::consts::PI);
             if self.fisheye_theta_d(t_max) <= rd * (1.0 + 1e-9) {
                 return None;
             }

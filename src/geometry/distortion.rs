@@ -33,6 +33,18 @@ pub struct Undistorted {
     pub in_domain: bool,
 }
 
+/// A radial-tangential model evaluated at one point.
+struct Eval {
+    x: f64,
+    y: f64,
+    /// Radial factor and its derivative with respect to r^2.
+    f: f64,
+    df: f64,
+    /// The distorted point.
+    dx: f64,
+    dy: f64,
+}
+
 /// OpenCV radial-tangential distortion: `k1 k2 p1 p2 k3 k4 k5 k6` (missing ones are zero).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RadialTangential {
@@ -92,12 +104,39 @@ impl RadialTangential {
     /// Distorts an ideal normalised point.
     #[inline]
     pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+        let e = self.eval::<true>(x, y);
+        (e.dx, e.dy)
+    }
+
+    /// The model at `(x, y)`: the distorted point and what Newton's method needs.
+    #[inline(always)]
+    fn eval<const RATIONAL: bool>(&self, x: f64, y: f64) -> Eval {
         let [_, _, p1, p2, ..] = self.k;
         let r2 = x * x + y * y;
-        let (f, _) = self.radial_factor(r2);
+        let (f, df) = self.factor::<RATIONAL>(r2);
+        Eval {
+            x,
+            y,
+            f,
+            df,
+            dx: x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+            dy: y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y,
+        }
+    }
+
+    /// The Newton step `J^-1 (distort(x, y) - (xd, yd))` at an evaluated point.
+    #[inline(always)]
+    fn newton_step(&self, e: &Eval, xd: f64, yd: f64) -> (f64, f64) {
+        let [_, _, p1, p2, ..] = self.k;
+        let (x, y, f, df) = (e.x, e.y, e.f, e.df);
+        let (ex, ey) = (e.dx - xd, e.dy - yd);
+        let j11 = f + 2.0 * x * x * df + 2.0 * p1 * y + 6.0 * p2 * x;
+        let j12 = 2.0 * x * y * df + 2.0 * p1 * x + 2.0 * p2 * y;
+        let j22 = f + 2.0 * y * y * df + 6.0 * p1 * y + 2.0 * p2 * x;
+        let inv_det = 1.0 / (j11 * j22 - j12 * j12);
         (
-            x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-            y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y,
+            (j22 * ex - j12 * ey) * inv_det,
+            (j11 * ey - j12 * ex) * inv_det,
         )
     }
 
@@ -128,27 +167,22 @@ impl RadialTangential {
                 (xd * r / rd, yd * r / rd)
             }
         };
-        let [_, _, p1, p2, ..] = self.k;
         let r_limit2 = self.r_fold * self.r_fold;
+        let residual_at = |x: f64, y: f64| {
+            let e = self.eval::<true>(x, y);
+            ((e.dx - xd).abs().max((e.dy - yd).abs()), e)
+        };
         let mut residual = f64::INFINITY;
         for _ in 0..NEWTON_MAX_ITER {
-            let r2 = x * x + y * y;
-            let (f, df) = self.radial_factor(r2);
-            let ex = x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd;
-            let ey = y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd;
-            residual = ex.abs().max(ey.abs());
+            let (r, e) = residual_at(x, y);
+            residual = r;
             if residual <= NEWTON_TOL {
                 break;
             }
-            let j11 = f + 2.0 * x * x * df + 2.0 * p1 * y + 6.0 * p2 * x;
-            let j12 = 2.0 * x * y * df + 2.0 * p1 * x + 2.0 * p2 * y;
-            let j22 = f + 2.0 * y * y * df + 6.0 * p1 * y + 2.0 * p2 * x;
-            let det = j11 * j22 - j12 * j12;
-            if det == 0.0 || !det.is_finite() {
+            let (mut sx, mut sy) = self.newton_step(&e, xd, yd);
+            if !(sx.is_finite() && sy.is_finite()) {
                 break;
             }
-            let mut sx = (j22 * ex - j12 * ey) / det;
-            let mut sy = (j11 * ey - j12 * ex) / det;
             // Stay on the physical branch: halve steps that would cross the fold.
             let mut tries = 0;
             while (x - sx).powi(2) + (y - sy).powi(2) > r_limit2 && tries < 60 {
@@ -159,11 +193,7 @@ impl RadialTangential {
             x -= sx;
             y -= sy;
             if sx.abs().max(sy.abs()) <= 1e-16 * (1.0 + x.abs().max(y.abs())) {
-                let r2 = x * x + y * y;
-                let (f, _) = self.radial_factor(r2);
-                let ex = x * f + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd;
-                let ey = y * f + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd;
-                residual = ex.abs().max(ey.abs());
+                residual = residual_at(x, y).0;
                 break;
             }
         }
@@ -234,10 +264,9 @@ impl RadialTangential {
         y: &mut [f64],
         in_domain: &mut [bool],
     ) -> u32 {
-        // One step from the table's start (within ~1e-6) reaches ~1e-12 (quadratic
+        // Two steps from the table's start (within ~1e-5) reach ~1e-16 (quadratic
         // convergence); the check below sends any lane that did not to the careful path.
         const STEPS: usize = 2;
-        let [_, _, p1, p2, ..] = self.k;
         let n = xd
             .len()
             .min(yd.len())
@@ -248,17 +277,10 @@ impl RadialTangential {
         // Written as zipped iterators so the compiler sees no bounds checks and vectorises.
         for _ in 0..STEPS {
             for (((x, y), xd), yd) in x.iter_mut().zip(y.iter_mut()).zip(xd).zip(yd) {
-                let (xi, yi) = (*x, *y);
-                let r2 = xi * xi + yi * yi;
-                let (f, df) = self.factor::<RATIONAL>(r2);
-                let ex = xi * f + 2.0 * p1 * xi * yi + p2 * (r2 + 2.0 * xi * xi) - xd;
-                let ey = yi * f + p1 * (r2 + 2.0 * yi * yi) + 2.0 * p2 * xi * yi - yd;
-                let j11 = f + 2.0 * xi * xi * df + 2.0 * p1 * yi + 6.0 * p2 * xi;
-                let j12 = 2.0 * xi * yi * df + 2.0 * p1 * xi + 2.0 * p2 * yi;
-                let j22 = f + 2.0 * yi * yi * df + 6.0 * p1 * yi + 2.0 * p2 * xi;
-                let inv_det = 1.0 / (j11 * j22 - j12 * j12);
-                *x = xi - (j22 * ex - j12 * ey) * inv_det;
-                *y = yi - (j11 * ey - j12 * ex) * inv_det;
+                let e = self.eval::<RATIONAL>(*x, *y);
+                let (sx, sy) = self.newton_step(&e, *xd, *yd);
+                *x -= sx;
+                *y -= sy;
             }
         }
         let r_limit2 = self.r_fold * self.r_fold;
@@ -278,11 +300,9 @@ impl RadialTangential {
                 .zip(yds)
                 .zip(bad.iter_mut())
             {
-                let (xi, yi) = (*x, *y);
-                let r2 = xi * xi + yi * yi;
-                let (f, _) = self.factor::<RATIONAL>(r2);
-                let ex = xi * f + 2.0 * p1 * xi * yi + p2 * (r2 + 2.0 * xi * xi) - xd;
-                let ey = yi * f + p1 * (r2 + 2.0 * yi * yi) + 2.0 * p2 * xi * yi - yd;
+                let e = self.eval::<RATIONAL>(*x, *y);
+                let (ex, ey) = (e.dx - xd, e.dy - yd);
+                let r2 = x * x + y * y;
                 // NaN fails both comparisons and so takes the careful path too.
                 *bad = !(ex.abs().max(ey.abs()) <= LANE_TOL && r2 <= r_limit2);
             }

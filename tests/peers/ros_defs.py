@@ -64,7 +64,7 @@ class Camera:
             r = 0.0
             while r < cap and profile(r + 1e-4) > profile(r):
                 r += 1e-4
-            self._top = r
+            self._top = min(r, cap)
         return self._top
 
     def ray(self, u, v):
