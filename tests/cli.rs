@@ -1,18 +1,8 @@
 //! The `kpe_node` binary: `encode` output against an f64 evaluation, exit codes, one-line errors.
 
-use std::process::Command;
+mod common;
 
-fn kpe(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
-        .args(args)
-        .output()
-        .expect("run kpe_node");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::kpe;
 
 fn calib() -> String {
     format!("{}/tests/data/kitti.yaml", env!("CARGO_MANIFEST_DIR"))

@@ -4,8 +4,9 @@
 
 mod common;
 
+use common::kpe;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use kpe_node::io::mcap::{QosProfile, Ros2McapWriter};
 use kpe_node::msgs::RosMessage;
@@ -13,18 +14,6 @@ use kpe_node::msgs::kpe_msgs::RoiEncodingArray;
 use kpe_node::msgs::sensor_msgs::{CameraInfo, Image};
 use kpe_node::msgs::vision_msgs::Detection2DArray;
 use kpe_node::msgs::{decode, encode};
-
-fn kpe(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
-        .args(args)
-        .output()
-        .expect("run kpe_node");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf8 path")

@@ -229,6 +229,19 @@ pub fn run_peer(script: &str, args: &[&str]) -> String {
     stdout
 }
 
+/// Runs the `kpe_node` binary: `(exit code, stdout, stderr)`.
+pub fn kpe(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+        .args(args)
+        .output()
+        .expect("run kpe_node");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 /// A fresh temporary directory for one test.
 pub fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("kpe_{name}_{}", std::process::id()));
