@@ -55,6 +55,20 @@ pub fn run(camera_info: &Path, boxes: &[PixelBox], params: &Parameters) -> CmdRe
         .with_context(|| format!("calibration {}", camera_info.display()))
         .map_err(Failure::usage)?;
     let ep = params.encoding_params();
+    let per_roi = 4
+        * (10
+            + ep.sparse_len() as u64
+            + if params.mode.dense() {
+                ep.dense_len() as u64
+            } else {
+                0
+            });
+    if per_roi > params.max_frame_bytes {
+        return Err(Failure::Usage(anyhow::anyhow!(
+            "one ROI's output ({per_roi} bytes) exceeds limits.max_frame_bytes ({})",
+            params.max_frame_bytes
+        )));
+    }
     let mut dense_enc = DenseEncoder::new();
     let mut rois = Vec::with_capacity(boxes.len());
     for (i, b) in boxes.iter().enumerate() {

@@ -50,6 +50,7 @@ impl FrameAssembler {
     pub fn new(policy: CameraInfoPolicy, slop_ms: f64, queue_size: u32, need_image: bool) -> Self {
         Self {
             policy,
+            // Saturating: a huge slop means "any image", never an overflow.
             slop_ns: (slop_ms * 1e6).round() as i64,
             queue_size: queue_size.max(1) as usize,
             need_image,
@@ -149,7 +150,7 @@ impl FrameAssembler {
         let hopeless = self
             .images
             .back()
-            .is_some_and(|i| i.header.stamp.as_nanos() > stamp + self.slop_ns);
+            .is_some_and(|i| i.header.stamp.as_nanos() > stamp.saturating_add(self.slop_ns));
         (best.map(|(i, _)| i), hopeless)
     }
 
@@ -188,11 +189,9 @@ impl FrameAssembler {
                     let (detections, log_time) = self.pending.pop_front()?;
                     let image = image.and_then(|i| self.images.remove(i));
                     // Older images and infos can serve no later frame.
-                    while self
-                        .images
-                        .front()
-                        .is_some_and(|i| i.header.stamp.as_nanos() < stamp - self.slop_ns)
-                    {
+                    while self.images.front().is_some_and(|i| {
+                        i.header.stamp.as_nanos() < stamp.saturating_sub(self.slop_ns)
+                    }) {
                         self.images.pop_front();
                     }
                     while self
