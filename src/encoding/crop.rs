@@ -206,7 +206,8 @@ impl<'a> CropSource<'a> {
             t.i1 = (t.i1 - lo) * ch;
         }
         let span = (hi - lo + 1) * ch;
-        row.resize(span, 0.0);
+        // Four spare floats: the vector blend reads four channels from any tap.
+        row.resize(span + 4, 0.0);
         let hm = (self.height - 1) as f64;
         for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
             let t = Tap::new(
@@ -253,8 +254,8 @@ impl<'a> CropSource<'a> {
             }
             match self.format {
                 PixelFormat::Mono8 => blend_row::<1>(row, taps, out_row),
-                PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row::<3>(row, taps, out_row),
-                PixelFormat::Rgba8 | PixelFormat::Bgra8 => blend_row::<4>(row, taps, out_row),
+                PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row_x4::<3>(row, taps, out_row),
+                PixelFormat::Rgba8 | PixelFormat::Bgra8 => blend_row_x4::<4>(row, taps, out_row),
                 PixelFormat::Mono16 => {
                     for (px, t) in out_row.chunks_exact_mut(2).zip(taps.iter()) {
                         let (Some(a), Some(b)) = (row.get(t.i0), row.get(t.i1)) else {
@@ -309,6 +310,42 @@ impl Tap {
 #[inline(always)]
 fn round_bits(v: f32) -> u32 {
     (v + 12_582_912.0).to_bits() & 0x003F_FFFF
+}
+
+/// The horizontal pass for 3- and 4-channel 8-bit formats: one pixel's channels blended as
+/// one 4-lane vector (SSE2, part of every x86-64), rounded to nearest even like
+/// [`round_bits`] and saturated to 0..=255. Hand-written because the compiler does not
+/// vectorise a gather of 3-channel pixels.
+#[inline(always)]
+fn blend_row_x4<const C: usize>(row: &[f32], taps: &[Tap], out: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        let n = out.len();
+        for (j, t) in taps.iter().enumerate().take(n / C) {
+            if t.i0.max(t.i1) + 4 > row.len() {
+                continue; // cannot happen: the row carries four spare floats
+            }
+            // SAFETY: both 4-float loads are inside `row`, checked just above; SSE2 is part
+            // of the x86-64 baseline.
+            let bytes = unsafe {
+                let a = _mm_loadu_ps(row.as_ptr().add(t.i0));
+                let b = _mm_loadu_ps(row.as_ptr().add(t.i1));
+                let v = _mm_add_ps(a, _mm_mul_ps(_mm_set1_ps(t.w), _mm_sub_ps(b, a)));
+                let i = _mm_cvtps_epi32(v);
+                let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
+                _mm_cvtsi128_si32(p).to_le_bytes()
+            };
+            // A whole 4-byte store where it fits (the next pixel overwrites the spare byte).
+            let at = j * C;
+            match out.get_mut(at..at + 4) {
+                Some(dst) => dst.copy_from_slice(&bytes),
+                None => out[at..at + C].copy_from_slice(&bytes[..C]),
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    blend_row::<C>(row, taps, out);
 }
 
 /// The horizontal pass for 8-bit formats with `C` channels.
