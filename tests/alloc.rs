@@ -4,29 +4,36 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use kpe_node::config::Parameters;
 use kpe_node::pipeline::Pipeline;
 
+/// Counts allocations of the current thread while armed (other threads of the test harness
+/// may allocate meanwhile).
 struct Counting;
-static ARMED: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        note();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        note();
         unsafe { System.realloc(p, l, new) }
     }
 }
@@ -51,14 +58,14 @@ fn warm_pipeline_allocates_nothing_per_frame() {
             pipe.push_camera_info(inf);
             pipe.push_detections(det, i as u64);
             // Frames after the first two run armed: no allocation may happen inside.
-            ARMED.store(i >= 2, Ordering::Relaxed);
+            ARMED.with(|a| a.set(i >= 2));
             let frame = pipe.next_frame().expect("frame");
             frame.write_cdr(&mut buf);
-            ARMED.store(false, Ordering::Relaxed);
+            ARMED.with(|a| a.set(false));
             assert!(buf.len() > 100);
         }
         assert_eq!(
-            ALLOCS.load(Ordering::Relaxed),
+            ALLOCS.with(Cell::get),
             0,
             "mode {mode}: allocations in warm frames"
         );

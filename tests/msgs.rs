@@ -4,7 +4,7 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use byteorder::BigEndian;
 use kpe_node::msgs::builtin_interfaces::Time;
@@ -16,23 +16,31 @@ use kpe_node::msgs::{RosMessage, decode, encode, schema};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Counts the largest single allocation, to check decoders never size one by a length field.
+/// Counts the largest single allocation and the total, of the current thread only (tests run
+/// in parallel), to check decoders never size one by a length field.
 struct Counting;
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-static TOTAL: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+    static TOTAL: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note(size: usize) {
+    // `try_with`: thread-local storage may be gone while a thread shuts down.
+    let _ = LARGEST.try_with(|c| c.set(c.get().max(size)));
+    let _ = TOTAL.try_with(|c| c.set(c.get() + size));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        LARGEST.fetch_max(l.size(), Ordering::Relaxed);
-        TOTAL.fetch_add(l.size(), Ordering::Relaxed);
+        note(l.size());
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
-        LARGEST.fetch_max(new, Ordering::Relaxed);
-        TOTAL.fetch_add(new, Ordering::Relaxed);
+        note(new);
         unsafe { System.realloc(p, l, new) }
     }
 }
@@ -104,13 +112,10 @@ fn every_type_round_trips() {
 }
 
 fn decode_limited<T: DeserializeOwned>(payload: &[u8]) -> bool {
-    LARGEST.store(0, Ordering::Relaxed);
-    TOTAL.store(0, Ordering::Relaxed);
+    LARGEST.with(|c| c.set(0));
+    TOTAL.with(|c| c.set(0));
     let ok = decode::<T>(payload).is_ok();
-    let (largest, total) = (
-        LARGEST.load(Ordering::Relaxed),
-        TOTAL.load(Ordering::Relaxed),
-    );
+    let (largest, total) = (LARGEST.with(Cell::get), TOTAL.with(Cell::get));
     // Decoded structs are larger in memory than on the wire (an empty string is 5 bytes of CDR
     // and a 24-byte String), so the bound is a small multiple of the payload, never a length
     // field's claim (a Vec's first allocation holds four elements of up to ~1 KiB).
