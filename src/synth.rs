@@ -6,6 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::geometry::published_size;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
 use crate::msgs::std_msgs::Header;
@@ -186,6 +187,7 @@ impl SynthLog {
     pub fn new(o: SynthOptions) -> Self {
         let info = o.camera.camera_info();
         let (w, h) = published_size(&info);
+        let (w, h) = (f64::from(w), f64::from(h));
         let mut s = Self {
             rng: ChaCha8Rng::seed_from_u64(o.seed),
             info,
@@ -395,17 +397,4 @@ impl SynthLog {
         self.step();
         Some(result.map(|()| out))
     }
-}
-
-/// The published image size of a CameraInfo (roi, then binning).
-pub fn published_size(info: &CameraInfo) -> (f64, f64) {
-    let (w, h) = if info.roi.width == 0 || info.roi.height == 0 {
-        (info.width, info.height)
-    } else {
-        (info.roi.width, info.roi.height)
-    };
-    (
-        f64::from(w / info.binning_x.max(1)),
-        f64::from(h / info.binning_y.max(1)),
-    )
 }

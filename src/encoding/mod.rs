@@ -18,7 +18,7 @@ pub use params::{
     DenseLayout, DenseShape, EncodingKind, EncodingParams, ParamsError, SparsePoints,
 };
 pub use sinusoids::{SinCos, ladder};
-pub use sparse::{encode_angles, encode_sparse, encode_sparse_batch};
+pub use sparse::{encode_sparse, encode_sparse_batch};
 
 use thiserror::Error;
 

@@ -18,20 +18,6 @@ impl SinCos {
         Self { sin, cos }
     }
 
-    /// Sine and cosine of `atan2(y, x)` without evaluating the angle.
-    #[inline]
-    pub fn of_direction(y: f64, x: f64) -> Self {
-        let n = (x * x + y * y).sqrt();
-        if n == 0.0 {
-            Self { sin: 0.0, cos: 1.0 }
-        } else {
-            Self {
-                sin: y / n,
-                cos: x / n,
-            }
-        }
-    }
-
     /// Sine and cosine of `atan(t)`.
     #[inline]
     pub fn of_slope(t: f64) -> Self {

@@ -257,15 +257,6 @@ fn write_pinhole_rungs(
     }
 }
 
-/// Writes the 10 angles `theta_x, theta_y` of centre and corners into `angles`.
-pub fn encode_angles(
-    model: &CameraModel,
-    b: &PixelBox,
-    angles: &mut [f32],
-) -> Result<EncodeStats, OutputLenError> {
-    encode_sparse(model, b, &EncodingParams::default(), angles, &mut [])
-}
-
 /// Writes the 10 angles into `angles` and the sparse encoding into `sparse` (which is either
 /// empty, when the sparse encoding is not wanted, or `params.sparse_len()` long).
 pub fn encode_sparse(

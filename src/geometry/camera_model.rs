@@ -6,6 +6,18 @@ use thiserror::Error;
 use super::distortion::{Distortion, Equidistant, RadialTangential};
 use crate::msgs::sensor_msgs::CameraInfo;
 
+/// The published image size of a CameraInfo: `roi` size (or the full size when `roi` is
+/// zero) divided by binning (0 meaning 1), as image_geometry computes it.
+pub fn published_size(info: &CameraInfo) -> (u32, u32) {
+    let roi = &info.roi;
+    let (w, h) = if roi.width == 0 || roi.height == 0 {
+        (info.width, info.height)
+    } else {
+        (roi.width, roi.height)
+    };
+    (w / info.binning_x.max(1), h / info.binning_y.max(1))
+}
+
 /// How to treat the distortion coefficients (parameter `lens`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LensMode {
@@ -133,13 +145,7 @@ impl CameraModel {
         let bx = f64::from(info.binning_x.max(1));
         let by = f64::from(info.binning_y.max(1));
         let roi = &info.roi;
-        let (full_w, full_h) = if roi.width == 0 || roi.height == 0 {
-            (info.width, info.height)
-        } else {
-            (roi.width, roi.height)
-        };
-        let width = full_w / info.binning_x.max(1);
-        let height = full_h / info.binning_y.max(1);
+        let (width, height) = published_size(info);
         if width == 0 || height == 0 {
             return Err(CalibrationError::EmptyImage { width, height });
         }

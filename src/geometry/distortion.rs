@@ -323,11 +323,6 @@ impl RadialTangential {
         }
         beyond
     }
-
-    /// Undistorted radius at the fold (normalised units).
-    pub fn fold_radius(&self) -> f64 {
-        self.r_fold
-    }
 }
 
 /// OpenCV fisheye (equidistant) distortion: `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)`.
@@ -364,11 +359,6 @@ impl Equidistant {
         (t * poly, dpoly)
     }
 
-    /// Distorts a unit-sphere direction given by its angle from the axis; returns `theta_d`.
-    pub fn distort_angle(&self, theta: f64) -> f64 {
-        self.eval(theta).0
-    }
-
     /// Undistorts a distorted normalised point into a unit ray; `Z = cos(theta)` so rays beyond
     /// 90 degrees point backwards.
     pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
@@ -397,10 +387,6 @@ impl Equidistant {
             ray: [s * xd / rd, s * yd / rd, c],
             in_domain,
         }
-    }
-
-    pub fn fold_angle(&self) -> f64 {
-        self.theta_fold
     }
 }
 

@@ -39,14 +39,6 @@ pub struct Counters {
 }
 
 impl Counters {
-    /// Frames skipped for any reason.
-    pub fn skipped(&self) -> u64 {
-        self.skipped_no_camera_info
-            + self.skipped_bad_calibration
-            + self.skipped_bad_payload
-            + self.out_of_order
-    }
-
     /// `(name, value)` of every counter, in declaration order.
     pub fn pairs(&self) -> Vec<(&'static str, u64)> {
         vec![
