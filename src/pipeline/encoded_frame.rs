@@ -44,12 +44,10 @@ pub struct EncodedFrame {
     pub dense_width: u32,
     pub(crate) records: Vec<RoiRecord>,
     pub(crate) num_rois: usize,
-    /// 10 angles per ROI.
-    pub angles: Vec<f32>,
-    pub sparse: Vec<f32>,
-    pub dense: Vec<f32>,
-    /// Crops, `crop_len()` bytes per ROI; empty when crops are off or missing this frame.
-    pub crops: Vec<u8>,
+    /// The blocks when the pipeline encoded into its own memory (`Pipeline::next_frame`);
+    /// empty when the caller supplied the blocks.
+    pub(crate) owned: OwnedBlocks,
+    /// Crop format; `None` when crops are off or missing this frame.
     pub crop_format: Option<PixelFormat>,
     /// The image's encoding name as received, and its byte order (mono16).
     pub crop_encoding: String,
@@ -58,9 +56,108 @@ pub struct EncodedFrame {
     pub crop_width: u32,
 }
 
+/// Lengths of a frame's four blocks: f32 for angles, sparse and dense, bytes for crops.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BlockSizes {
+    pub angles: usize,
+    pub sparse: usize,
+    pub dense: usize,
+    pub crops: usize,
+}
+
+/// Where `Pipeline::encode_prepared` writes a frame: four caller-owned slices.
+#[derive(Debug)]
+pub struct FrameBlocks<'a> {
+    pub angles: &'a mut [f32],
+    pub sparse: &'a mut [f32],
+    pub dense: &'a mut [f32],
+    pub crops: &'a mut [u8],
+}
+
+impl FrameBlocks<'_> {
+    pub fn sizes(&self) -> BlockSizes {
+        BlockSizes {
+            angles: self.angles.len(),
+            sparse: self.sparse.len(),
+            dense: self.dense.len(),
+            crops: self.crops.len(),
+        }
+    }
+}
+
+/// A frame's encoded blocks, read-only, wherever they live.
+#[derive(Debug, Clone, Copy)]
+pub struct BlockView<'a> {
+    pub angles: &'a [f32],
+    pub sparse: &'a [f32],
+    pub dense: &'a [f32],
+    pub crops: &'a [u8],
+}
+
+/// Blocks in the pipeline's own memory; capacity is kept from frame to frame.
+#[derive(Debug, Clone, Default)]
+pub struct OwnedBlocks {
+    angles: Vec<f32>,
+    sparse: Vec<f32>,
+    dense: Vec<f32>,
+    crops: Vec<u8>,
+}
+
+impl OwnedBlocks {
+    pub(crate) fn resize(&mut self, s: &BlockSizes) {
+        self.angles.resize(s.angles, 0.0);
+        self.sparse.resize(s.sparse, 0.0);
+        self.dense.resize(s.dense, 0.0);
+        self.crops.resize(s.crops, 0);
+    }
+    pub(crate) fn clear(&mut self) {
+        self.resize(&BlockSizes::default());
+    }
+    pub(crate) fn as_mut(&mut self) -> FrameBlocks<'_> {
+        FrameBlocks {
+            angles: &mut self.angles,
+            sparse: &mut self.sparse,
+            dense: &mut self.dense,
+            crops: &mut self.crops,
+        }
+    }
+    fn view(&self) -> BlockView<'_> {
+        BlockView {
+            angles: &self.angles,
+            sparse: &self.sparse,
+            dense: &self.dense,
+            crops: &self.crops,
+        }
+    }
+}
+
 impl EncodedFrame {
     pub fn rois(&self) -> &[RoiRecord] {
         &self.records[..self.num_rois]
+    }
+
+    pub fn num_rois(&self) -> usize {
+        self.num_rois
+    }
+
+    /// The lengths the frame's blocks must have.
+    pub fn block_sizes(&self) -> BlockSizes {
+        let n = self.num_rois;
+        BlockSizes {
+            angles: 10 * n,
+            sparse: self.sparse_len * n,
+            dense: self.dense_len() * n,
+            crops: self.crop_len() * n,
+        }
+    }
+
+    /// The blocks `Pipeline::next_frame` encoded into.
+    pub fn blocks(&self) -> BlockView<'_> {
+        self.owned.view()
+    }
+
+    pub(crate) fn clear_blocks(&mut self) {
+        self.owned.clear();
     }
 
     /// Bytes per ROI of the crops block (0 without crops).
@@ -71,7 +168,7 @@ impl EncodedFrame {
     }
 
     /// The crop of ROI `i` as a sensor_msgs/Image (empty without crops).
-    fn crop_image(&self, i: usize) -> Image {
+    fn crop_image(&self, b: &BlockView<'_>, i: usize) -> Image {
         let n = self.crop_len();
         match self.crop_format {
             Some(f) if n > 0 => Image {
@@ -81,7 +178,7 @@ impl EncodedFrame {
                 encoding: self.crop_encoding.clone(),
                 is_bigendian: u8::from(self.crop_big_endian),
                 step: self.crop_width * f.bytes_per_pixel() as u32,
-                data: self.crops[i * n..(i + 1) * n].to_vec(),
+                data: b.crops[i * n..(i + 1) * n].to_vec(),
             },
             _ => Image::default(),
         }
@@ -93,6 +190,11 @@ impl EncodedFrame {
 
     /// The ROS message (allocates; the hot path uses [`Self::write_cdr`]).
     pub fn to_message(&self) -> RoiEncodingArray {
+        self.to_message_with(self.blocks())
+    }
+
+    /// The ROS message of this frame's metadata with blocks `b`.
+    pub fn to_message_with(&self, b: BlockView<'_>) -> RoiEncodingArray {
         let d = self.dense_len();
         RoiEncodingArray {
             header: self.header.clone(),
@@ -117,13 +219,13 @@ impl EncodedFrame {
                     x_max: r.x_max,
                     y_max: r.y_max,
                     clipped: r.clipped,
-                    angles: self.angles[10 * i..10 * i + 10].to_vec(),
-                    sparse: self.sparse[i * self.sparse_len..(i + 1) * self.sparse_len].to_vec(),
+                    angles: b.angles[10 * i..10 * i + 10].to_vec(),
+                    sparse: b.sparse[i * self.sparse_len..(i + 1) * self.sparse_len].to_vec(),
                     dense_channels: self.dense_channels,
                     dense_height: self.dense_height,
                     dense_width: self.dense_width,
-                    dense: self.dense[i * d..(i + 1) * d].to_vec(),
-                    crop: self.crop_image(i),
+                    dense: b.dense[i * d..(i + 1) * d].to_vec(),
+                    crop: self.crop_image(&b, i),
                 })
                 .collect(),
         }
@@ -134,6 +236,11 @@ impl EncodedFrame {
     /// (a test checks), but float blocks are copied whole instead of element by element
     /// through serde.
     pub fn write_cdr(&self, buf: &mut Vec<u8>) {
+        self.write_cdr_with(self.blocks(), buf);
+    }
+
+    /// As [`Self::write_cdr`], with the blocks `b` (of [`Self::block_sizes`]) given.
+    pub fn write_cdr_with(&self, b: BlockView<'_>, buf: &mut Vec<u8>) {
         buf.clear();
         buf.extend_from_slice(&[0, 1, 0, 0]);
         let mut w = CdrWriter { buf };
@@ -155,12 +262,12 @@ impl EncodedFrame {
                 w.f64(v);
             }
             w.u8(u8::from(r.clipped));
-            w.f32s(&self.angles[10 * i..10 * i + 10]);
-            w.f32s(&self.sparse[i * self.sparse_len..(i + 1) * self.sparse_len]);
+            w.f32s(&b.angles[10 * i..10 * i + 10]);
+            w.f32s(&b.sparse[i * self.sparse_len..(i + 1) * self.sparse_len]);
             w.u32(self.dense_channels);
             w.u32(self.dense_height);
             w.u32(self.dense_width);
-            w.f32s(&self.dense[i * d..(i + 1) * d]);
+            w.f32s(&b.dense[i * d..(i + 1) * d]);
             // The crop as a sensor_msgs/Image (empty: 0 x 0, "", no data).
             let n = self.crop_len();
             match self.crop_format {
@@ -171,7 +278,7 @@ impl EncodedFrame {
                     w.string(&self.crop_encoding);
                     w.u8(u8::from(self.crop_big_endian));
                     w.u32(self.crop_width * f.bytes_per_pixel() as u32);
-                    w.bytes(&self.crops[i * n..(i + 1) * n]);
+                    w.bytes(&b.crops[i * n..(i + 1) * n]);
                 }
                 _ => {
                     w.header(&Header::default());

@@ -10,5 +10,5 @@ mod processor;
 
 pub use assembler::{AssembledFrame, FrameAssembler};
 pub use counters::Counters;
-pub use encoded_frame::{EncodedFrame, RoiRecord};
-pub use processor::{CameraModelCache, Pipeline};
+pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};
+pub use processor::{CameraModelCache, EncodeError, Pipeline};

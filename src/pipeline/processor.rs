@@ -5,13 +5,14 @@ use std::sync::Arc;
 
 use super::assembler::{AssembledFrame, FrameAssembler};
 use super::counters::Counters;
-use super::encoded_frame::{EncodedFrame, RoiRecord};
+use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks, RoiRecord};
 use crate::config::Parameters;
 use crate::encoding::{CropScratch, CropSource, DenseEncoder, EncodingParams, encode_sparse_batch};
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 use crate::msgs::{self, CdrError};
+use thiserror::Error;
 
 /// Camera models of the last few distinct calibrations (headers aside), so a latched or
 /// repeated CameraInfo costs one comparison, not a rebuild.
@@ -80,6 +81,7 @@ pub struct Pipeline {
     crop_scratch: CropScratch,
     boxes: Vec<PixelBox>,
     frame: EncodedFrame,
+    prepared: Option<Prepared>,
     counters: Counters,
     /// The last reason a frame was skipped, for diagnostics.
     pub last_problem: Option<String>,
@@ -101,6 +103,7 @@ impl Pipeline {
             crop_scratch: CropScratch::default(),
             boxes: Vec::new(),
             frame: EncodedFrame::default(),
+            prepared: None,
             counters: Counters::default(),
             last_problem: None,
         }
@@ -177,54 +180,129 @@ impl Pipeline {
         self.assembler.finish();
     }
 
-    /// Encodes the next complete frame, if any. Frames that cannot be encoded (bad
-    /// calibration) are counted and skipped.
+    /// Encodes the next complete frame into the pipeline's own blocks, if any. Frames that
+    /// cannot be encoded (bad calibration) are counted and skipped.
     pub fn next_frame(&mut self) -> Option<&EncodedFrame> {
         loop {
-            let frame = self.assembler.pop_ready(&mut self.counters)?;
-            if self.encode(&frame) {
+            self.prepare_next()?;
+            let sizes = self.frame.block_sizes();
+            let mut blocks = std::mem::take(&mut self.frame.owned);
+            blocks.resize(&sizes);
+            let ok = self.encode_prepared(blocks.as_mut());
+            self.frame.owned = blocks;
+            if ok.is_ok() {
                 return Some(&self.frame);
             }
         }
     }
 
-    /// Crops of every ROI, when crops are on and the frame has an image that can be cropped.
-    fn crops(&mut self, f: &AssembledFrame) {
-        let out = &mut self.frame;
-        out.crop_format = None;
-        out.crops.clear();
-        (out.crop_height, out.crop_width) = (0, 0);
-        if !self.params.crops_enabled {
+    /// Assembles the next complete frame and fills in everything but its encodings: the
+    /// header, intrinsics, ROI records, and block sizes ([`EncodedFrame::block_sizes`]). The
+    /// caller then hands [`Self::encode_prepared`] blocks of those sizes, wherever they live
+    /// (a shared-memory sample, say), so the encodings are written once, in place.
+    pub fn prepare_next(&mut self) -> Option<&EncodedFrame> {
+        loop {
+            let frame = self.assembler.pop_ready(&mut self.counters)?;
+            if self.prepare(frame) {
+                return Some(&self.frame);
+            }
+        }
+    }
+
+    /// Computes the prepared frame's encodings (and crops) into `blocks`, whose lengths must
+    /// be [`EncodedFrame::block_sizes`] of the prepared frame.
+    pub fn encode_prepared(&mut self, blocks: FrameBlocks<'_>) -> Result<(), EncodeError> {
+        let Some(prepared) = self.prepared.take() else {
+            return Err(EncodeError::NothingPrepared);
+        };
+        let sizes = self.frame.block_sizes();
+        if blocks.sizes() != sizes {
+            return Err(EncodeError::BlockSizes {
+                expected: sizes,
+                got: blocks.sizes(),
+            });
+        }
+        let model = &prepared.model;
+        let mut fold = 0u64;
+        match encode_sparse_batch(model, &self.boxes, &self.enc, blocks.angles, blocks.sparse) {
+            Ok(s) => fold += u64::from(s.points_beyond_fold),
+            Err(e) => return Err(self.internal(e.to_string())),
+        }
+        let dense_len = self.frame.dense_len();
+        if dense_len > 0 {
+            for (b, chunk) in self
+                .boxes
+                .iter()
+                .zip(blocks.dense.chunks_exact_mut(dense_len))
+            {
+                match self.dense.encode(model, b, &self.enc, chunk) {
+                    Ok(s) => fold += u64::from(s.points_beyond_fold),
+                    Err(e) => return Err(self.internal(e.to_string())),
+                }
+            }
+        }
+        self.counters.points_beyond_fold += fold;
+        if let Some(img) = &prepared.image {
+            self.crops(img, blocks.crops);
+        }
+        self.counters.frames_out += 1;
+        self.counters.rois_encoded += self.boxes.len() as u64;
+        Ok(())
+    }
+
+    fn internal(&mut self, e: String) -> EncodeError {
+        self.last_problem = Some(format!("internal: {e}"));
+        EncodeError::Internal(e)
+    }
+
+    /// Crops of every ROI into `out` (prepare checked that the image can be cropped).
+    fn crops(&mut self, img: &Image, out: &mut [u8]) {
+        let n = self.frame.crop_len();
+        if n == 0 {
             return;
         }
-        let Some(img) = &f.image else { return };
+        let Ok(src) = CropSource::new(img) else {
+            return;
+        };
+        let shape = self.params.dense_shape();
+        for (b, chunk) in self.boxes.iter().zip(out.chunks_exact_mut(n)) {
+            if let Err(e) = src.crop(b, &shape, chunk, &mut self.crop_scratch) {
+                // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
+                chunk.fill(0);
+                self.counters.crops_failed += 1;
+                self.last_problem = Some(format!("no crop: {e}"));
+            }
+        }
+    }
+
+    /// Sets the frame's crop format when crops are on and the image can be cropped.
+    fn prepare_crops(&mut self, image: Option<&Image>) -> bool {
+        let out = &mut self.frame;
+        out.crop_format = None;
+        (out.crop_height, out.crop_width) = (0, 0);
+        if !self.params.crops_enabled {
+            return false;
+        }
+        let Some(img) = image else { return false };
         let src = match CropSource::new(img) {
             Ok(s) => s,
             Err(e) => {
                 self.counters.crops_failed += 1;
                 self.last_problem = Some(format!("no crops: {e}"));
-                return;
+                return false;
             }
         };
         let shape = self.params.dense_shape();
-        let n = src.crop_len(&shape);
-        out.crops.resize(n * self.boxes.len(), 0);
-        for (b, chunk) in self.boxes.iter().zip(out.crops.chunks_exact_mut(n.max(1))) {
-            if let Err(e) = src.crop(b, &shape, chunk, &mut self.crop_scratch) {
-                self.counters.crops_failed += 1;
-                self.last_problem = Some(format!("no crops: {e}"));
-                out.crops.clear();
-                return;
-            }
-        }
         out.crop_format = Some(src.format);
         out.crop_encoding.clear();
         out.crop_encoding.push_str(&img.encoding);
         out.crop_big_endian = src.is_big_endian();
         (out.crop_height, out.crop_width) = (shape.height, shape.width);
+        true
     }
 
-    fn encode(&mut self, f: &AssembledFrame) -> bool {
+    fn prepare(&mut self, f: AssembledFrame) -> bool {
+        self.prepared = None;
         let model = match self.cache.get(
             &f.camera_info,
             self.params.lens,
@@ -295,7 +373,6 @@ impl Pipeline {
                 Err(BoxError::Empty) => self.counters.boxes_invalid_empty += 1,
             }
         }
-        let n = self.boxes.len();
 
         // Field by field: a derived `clone_from` would allocate a new frame_id every frame.
         out.header.stamp = f.detections.header.stamp;
@@ -321,35 +398,33 @@ impl Pipeline {
         } else {
             (0, 0, 0)
         };
-        out.angles.resize(10 * n, 0.0);
-        out.sparse.resize(sparse_len * n, 0.0);
-        out.dense.resize(dense_len * n, 0.0);
-
-        let mut fold = 0u64;
-        // Sizes were set just above, so these cannot fail; a failure would be a bug, and it
-        // skips the frame rather than panicking.
-        match encode_sparse_batch(&model, &self.boxes, enc, &mut out.angles, &mut out.sparse) {
-            Ok(s) => fold += u64::from(s.points_beyond_fold),
-            Err(e) => {
-                self.last_problem = Some(format!("internal: {e}"));
-                return false;
-            }
-        }
-        if dense_len > 0 {
-            for (b, chunk) in self.boxes.iter().zip(out.dense.chunks_exact_mut(dense_len)) {
-                match self.dense.encode(&model, b, enc, chunk) {
-                    Ok(s) => fold += u64::from(s.points_beyond_fold),
-                    Err(e) => {
-                        self.last_problem = Some(format!("internal: {e}"));
-                        return false;
-                    }
-                }
-            }
-        }
-        self.counters.points_beyond_fold += fold;
-        self.crops(f);
-        self.counters.frames_out += 1;
-        self.counters.rois_encoded += n as u64;
+        out.clear_blocks();
+        let croppable = self.prepare_crops(f.image.as_ref());
+        self.prepared = Some(Prepared {
+            model,
+            image: if croppable { f.image } else { None },
+        });
         true
     }
+}
+
+/// What `prepare` leaves for `encode_prepared`.
+#[derive(Debug)]
+struct Prepared {
+    model: Arc<CameraModel>,
+    image: Option<Image>,
+}
+
+/// Why `encode_prepared` did not encode.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum EncodeError {
+    #[error("no frame is prepared")]
+    NothingPrepared,
+    #[error("block sizes {got:?} do not match the prepared frame's {expected:?}")]
+    BlockSizes {
+        expected: BlockSizes,
+        got: BlockSizes,
+    },
+    #[error("internal: {0}")]
+    Internal(String),
 }
