@@ -144,9 +144,9 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             no_passthrough,
         }) => {
             let p = params()?;
-            if *publish != Publish::None {
+            if matches!(publish, Publish::Ros2 | Publish::Both) {
                 return Err(Failure::Usage(anyhow::anyhow!(
-                    "--publish ros2/iceoryx2 is not available in this version of kpe_node; use --publish none"
+                    "--publish ros2 and both are not available in this version of kpe_node; use iceoryx2 or none"
                 )));
             }
             if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
@@ -164,6 +164,7 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 delay: std::time::Duration::from_secs_f64(*delay),
                 passthrough: !no_passthrough,
                 progress: true,
+                iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
             };
             commands::replay::run(input, out, &p, &ros, &opts)
         }

@@ -217,6 +217,7 @@ pub fn run_replay(json: bool) -> CmdResult {
         rate: None,
         delay: Duration::ZERO,
         passthrough: false,
+        iceoryx2: false,
         progress: false,
     };
 

@@ -35,6 +35,7 @@ pub fn run(dir: &Path) -> CmdResult {
         rate: None,
         delay: std::time::Duration::ZERO,
         passthrough: true,
+        iceoryx2: false,
         progress: true,
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;

@@ -11,12 +11,13 @@ use serde::Serialize;
 
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs, load_calibration};
+use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
 use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{Counters, Pipeline};
+use crate::pipeline::{BlockView, Counters, EncodedFrame, Pipeline};
 
 /// How to pace and what to write.
 #[derive(Debug, Clone)]
@@ -26,6 +27,8 @@ pub struct ReplayOptions {
     pub delay: Duration,
     pub passthrough: bool,
     pub progress: bool,
+    /// Also publish every frame to shared memory (`--publish iceoryx2|both`).
+    pub iceoryx2: bool,
 }
 
 /// The closing numbers of a replay.
@@ -37,6 +40,8 @@ pub struct ReplaySummary {
     pub rois_per_second: f64,
     pub stopped_early: Option<String>,
     pub last_problem: Option<String>,
+    /// Shared-memory counters, when frames were published there.
+    pub iceoryx2: Option<ShmCounters>,
 }
 
 impl ReplaySummary {
@@ -104,6 +109,12 @@ impl ReplaySummary {
         if let Some(s) = &self.stopped_early {
             println!("input ended early: {s}");
         }
+        if let Some(c) = &self.iceoryx2 {
+            println!(
+                "iceoryx2: {} frames sent, {} loan failures, {} send failures",
+                c.frames_sent, c.loan_failures, c.send_failures
+            );
+        }
     }
 }
 
@@ -167,6 +178,42 @@ fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Re
     Ok(())
 }
 
+/// Where encoded frames go.
+struct Outputs<'a> {
+    writer: Option<&'a mut Ros2McapWriter>,
+    channel: Option<u16>,
+    shm: Option<&'a mut ShmPublisher>,
+    buf: &'a mut Vec<u8>,
+}
+
+impl Outputs<'_> {
+    /// Encodes every ready frame once, into shared memory when it is on (the MCAP record is
+    /// then written from the sample itself), else into the pipeline's own blocks.
+    fn emit_ready(&mut self, pipeline: &mut Pipeline) -> Result<(), Failure> {
+        while pipeline.prepare_next().is_some() {
+            let mut written: anyhow::Result<()> = Ok(());
+            let mut record = |frame: &EncodedFrame, view: BlockView<'_>| {
+                if let (Some(w), Some(id)) = (self.writer.as_deref_mut(), self.channel) {
+                    frame.write_cdr_with(view, self.buf);
+                    written = w
+                        .write(id, frame.log_time, frame.log_time, self.buf)
+                        .map_err(anyhow::Error::from);
+                }
+            };
+            let encoded = match self.shm.as_deref_mut() {
+                Some(shm) => shm.publish_prepared(pipeline, record).map(|_| ()),
+                None => pipeline
+                    .encode_prepared_owned()
+                    .map(|frame| record(frame, frame.blocks())),
+            };
+            // A frame that failed to encode is counted by the pipeline; go on.
+            let _ = encoded;
+            written.map_err(Failure::Runtime)?;
+        }
+        Ok(())
+    }
+}
+
 /// Replays `log` through a pipeline built from `params`, writing to `out` when given.
 pub fn replay_log(
     log: &InputLog,
@@ -182,6 +229,11 @@ pub fn replay_log(
         let info = load_calibration(Path::new(path)).map_err(Failure::usage)?;
         pipeline.set_fallback_camera_info(info);
     }
+    let mut shm = if opts.iceoryx2 {
+        Some(ShmPublisher::new(&ShmSettings::from_params(params)).map_err(anyhow::Error::from)?)
+    } else {
+        None
+    };
     let mut writer = match out {
         Some(p) => Some(Ros2McapWriter::create(p)?),
         None => None,
@@ -254,12 +306,13 @@ pub fn replay_log(
         } else if ch.topic == topics.image {
             pipeline.push_image_cdr(&m.data);
         }
-        while let Some(frame) = pipeline.next_frame() {
-            if let (Some(w), Some(id)) = (writer.as_mut(), out_channel) {
-                frame.write_cdr(&mut buf);
-                w.write(id, frame.log_time, frame.log_time, &buf)?;
-            }
-        }
+        let mut out = Outputs {
+            writer: writer.as_mut(),
+            channel: out_channel,
+            shm: shm.as_mut(),
+            buf: &mut buf,
+        };
+        out.emit_ready(&mut pipeline)?;
         consumed += m.data.len() as u64;
         if consumed > 1 << 20 {
             progress.inc(consumed);
@@ -268,12 +321,13 @@ pub fn replay_log(
         Ok(())
     })?;
     pipeline.finish();
-    while let Some(frame) = pipeline.next_frame() {
-        if let (Some(w), Some(id)) = (writer.as_mut(), out_channel) {
-            frame.write_cdr(&mut buf);
-            w.write(id, frame.log_time, frame.log_time, &buf)?;
-        }
+    Outputs {
+        writer: writer.as_mut(),
+        channel: out_channel,
+        shm: shm.as_mut(),
+        buf: &mut buf,
     }
+    .emit_ready(&mut pipeline)?;
     progress.finish_and_clear();
     if let Some(w) = writer {
         w.finish()?;
@@ -286,7 +340,11 @@ pub fn replay_log(
         counters,
         seconds,
         stopped_early: outcome.stopped_early,
-        last_problem: pipeline.last_problem.clone(),
+        last_problem: shm
+            .as_ref()
+            .and_then(|s| s.last_problem.clone())
+            .or_else(|| pipeline.last_problem.clone()),
+        iceoryx2: shm.map(|s| s.counters.clone()),
     })
 }
 

@@ -1,4 +1,5 @@
 //! Adapters between the sans-I/O pipeline and the outside world. Each holds no logic of
 //! its own beyond moving bytes.
 
+pub mod iceoryx2;
 pub mod mcap;

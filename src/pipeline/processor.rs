@@ -185,15 +185,25 @@ impl Pipeline {
     pub fn next_frame(&mut self) -> Option<&EncodedFrame> {
         loop {
             self.prepare_next()?;
-            let sizes = self.frame.block_sizes();
-            let mut blocks = std::mem::take(&mut self.frame.owned);
-            blocks.resize(&sizes);
-            let ok = self.encode_prepared(blocks.as_mut());
-            self.frame.owned = blocks;
-            if ok.is_ok() {
+            if self.encode_prepared_owned().is_ok() {
                 return Some(&self.frame);
             }
         }
+    }
+
+    /// Encodes the prepared frame into the pipeline's own blocks ([`EncodedFrame::blocks`]).
+    pub fn encode_prepared_owned(&mut self) -> Result<&EncodedFrame, EncodeError> {
+        let sizes = self.frame.block_sizes();
+        let mut blocks = std::mem::take(&mut self.frame.owned);
+        blocks.resize(&sizes);
+        let ok = self.encode_prepared(blocks.as_mut());
+        self.frame.owned = blocks;
+        ok.map(|()| &self.frame)
+    }
+
+    /// The frame last prepared or encoded.
+    pub fn frame(&self) -> &EncodedFrame {
+        &self.frame
     }
 
     /// Assembles the next complete frame and fills in everything but its encodings: the
