@@ -6,8 +6,8 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use thiserror::Error;
 
-use crate::encoding::EncodingKind;
 use crate::encoding::DenseLayout;
+use crate::encoding::EncodingKind;
 use crate::pipeline::{BlockSizes, BlockView, EncodedFrame, FrameBlocks};
 
 /// "KPE0", little endian.
@@ -233,7 +233,7 @@ impl FrameLayout {
                 payload: payload.len(),
             });
         }
-        if payload.as_ptr() as usize % BLOCK_ALIGN != 0 {
+        if !(payload.as_ptr() as usize).is_multiple_of(BLOCK_ALIGN) {
             return Err(LayoutError::PayloadMisaligned);
         }
         let s = &self.sizes;
@@ -288,19 +288,20 @@ impl FrameLayout {
             6 => 2,
             _ => return Err(LayoutError::Overflow),
         };
-        let crop = mul(
-            mul(u64::from(h.crop_height), u64::from(h.crop_width))?,
-            bpp,
-        )?;
+        let crop = mul(mul(u64::from(h.crop_height), u64::from(h.crop_width))?, bpp)?;
         let blocks = [
             ("rois", h.rois_offset, mul(n, 40)?),
             ("angles", h.angles_offset, mul(n, 40)?),
-            ("sparse", h.sparse_offset, mul(mul(n, u64::from(h.sparse_len))?, 4)?),
+            (
+                "sparse",
+                h.sparse_offset,
+                mul(mul(n, u64::from(h.sparse_len))?, 4)?,
+            ),
             ("dense", h.dense_offset, mul(mul(n, dense)?, 4)?),
             ("crops", h.crops_offset, mul(n, crop)?),
         ];
         for (block, offset, len) in blocks {
-            if offset % BLOCK_ALIGN as u64 != 0 {
+            if !offset.is_multiple_of(BLOCK_ALIGN as u64) {
                 return Err(LayoutError::Misaligned { block, offset });
             }
             let end = offset.checked_add(len).ok_or(LayoutError::Overflow)?;
@@ -377,5 +378,72 @@ pub fn write_records(frame: &EncodedFrame, out: &mut [KpeRoiRecord]) {
             flags: if r.clipped { ROI_CLIPPED } else { 0 },
             index: r.index,
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn received_headers_are_checked_against_the_payload() {
+        let h = KpeFrameHeader {
+            magic: KPE_MAGIC,
+            version: KPE_VERSION,
+            num_rois: 3,
+            sparse_len: 80,
+            dense_channels: 16,
+            dense_height: 7,
+            dense_width: 7,
+            angles_offset: 128,
+            sparse_offset: 256,
+            dense_offset: 1280,
+            crops_offset: 1280 + 3 * 16 * 49 * 4,
+            ..KpeFrameHeader::default()
+        };
+        let need = h.crops_offset as usize;
+        assert!(FrameLayout::from_header(&h, need).is_ok());
+        assert!(matches!(
+            FrameLayout::from_header(&h, need - 1),
+            Err(LayoutError::OutOfBounds { block: "dense", .. })
+        ));
+        let mut bad = h;
+        bad.sparse_offset = 260;
+        assert!(matches!(
+            FrameLayout::from_header(&bad, need),
+            Err(LayoutError::Misaligned { .. })
+        ));
+        let mut bad = h;
+        bad.magic = 0;
+        assert_eq!(
+            FrameLayout::from_header(&bad, need),
+            Err(LayoutError::BadMagic(0))
+        );
+        let mut bad = h;
+        bad.num_rois = u32::MAX;
+        bad.dense_width = u32::MAX;
+        bad.dense_height = u32::MAX;
+        assert!(FrameLayout::from_header(&bad, need).is_err());
+        let mut bad = h;
+        bad.crop_pixel_format = 9;
+        assert!(FrameLayout::from_header(&bad, need).is_err());
+        let mut bad = h;
+        bad.crops_offset = u64::MAX - 63;
+        bad.crop_pixel_format = 1;
+        bad.crop_height = 2;
+        bad.crop_width = 2;
+        assert!(FrameLayout::from_header(&bad, need).is_err());
+    }
+
+    #[test]
+    fn frame_id_is_truncated_on_a_character_boundary() {
+        let mut f = EncodedFrame::default();
+        f.header.frame_id = "é".repeat(40); // 80 bytes
+        let l = FrameLayout::of(&f);
+        let h = l.header(&f, 7);
+        let end = h.frame_id.iter().position(|b| *b == 0).expect("NUL");
+        assert_eq!(end, 62);
+        assert!(std::str::from_utf8(&h.frame_id[..end]).is_ok());
+        assert_eq!((h.sequence, l.total), (7, BLOCK_ALIGN));
     }
 }

@@ -6,8 +6,8 @@ mod publisher;
 mod subscriber;
 
 pub use frame_layout::{
-    BLOCK_ALIGN, FLAG_DENSE_HWC, FrameLayout, KPE_MAGIC, KPE_VERSION, KpeFrameHeader,
-    KpeRoiRecord, LayoutError, ROI_CLIPPED, write_records,
+    BLOCK_ALIGN, FLAG_DENSE_HWC, FrameLayout, KPE_MAGIC, KPE_VERSION, KpeFrameHeader, KpeRoiRecord,
+    LayoutError, ROI_CLIPPED, write_records,
 };
 pub use publisher::{ShmCounters, ShmError, ShmOutcome, ShmPublisher, ShmSettings};
 pub use subscriber::{ReceivedFrame, ShmSubscriber};

@@ -1,0 +1,95 @@
+"""Subscribes to kpe_node's shared-memory frames through the example consumer
+(examples/python/kpe_consumer.py: iceoryx2 from PyPI, numpy views of the sample), and checks
+every frame against an f64 evaluation of SPEC §2-§3 made from the input log.
+
+usage: check_shm.py INPUT.mcap SERVICE L DENSE_H DENSE_W EXPECTED_FRAMES
+Prints "ready" once subscribed; exits non-zero on any mismatch or a missing frame.
+"""
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from mcap_ros2.reader import read_ros2_messages
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "examples" / "python"))
+import iceoryx2 as iox2  # noqa: E402
+from kpe_consumer import frame_arrays, open_subscriber  # noqa: E402
+from ros_defs import Camera, box_of, sinusoids  # noqa: E402
+
+TOL = 2e-6
+
+
+def main():
+    inp, service = sys.argv[1], sys.argv[2]
+    L, DH, DW, expected = (int(x) for x in sys.argv[3:7])
+    node, _svc, sub = open_subscriber(service, max_subscribers=8, buffer_size=64)
+    print("ready", flush=True)
+
+    infos, dets = {}, {}
+    for m in read_ros2_messages(inp):
+        key = (m.ros_msg.header.stamp.sec, m.ros_msg.header.stamp.nanosec)
+        if m.channel.topic == "/camera/camera_info":
+            infos[key] = m.ros_msg
+        elif m.channel.topic == "/detections":
+            dets[key] = m.ros_msg
+
+    frames, checked, skipped = 0, 0, 0
+    seen = set()
+    deadline = time.monotonic() + 120
+    while frames < expected:
+        if time.monotonic() > deadline:
+            sys.exit(f"timed out with {frames} of {expected} frames")
+        sample = sub.receive()
+        if sample is None:
+            node.wait(iox2.Duration.from_millis(2))
+            continue
+        h, a = frame_arrays(sample)
+        key = (h.stamp_sec, h.stamp_nanosec)
+        assert h.sequence == frames, ("sequence", h.sequence, frames)
+        assert key not in seen, "frame twice"
+        seen.add(key)
+        info, det = infos[key], dets[key]
+        cam = Camera(info)
+        assert (h.image_width, h.image_height) == (cam.w, cam.h)
+        assert (h.fx, h.fy, h.cx, h.cy) == (cam.fx, cam.fy, cam.cx, cam.cy), "intrinsics"
+        assert h.frame_id == det.header.frame_id.encode(), (h.frame_id, det.header.frame_id)
+        assert (h.num_frequencies, h.encoding, h.flags, h.sparse_len) == (L, 0, 0, 20 * L)
+        assert (h.dense_channels, h.dense_height, h.dense_width) == (4 * L, DH, DW)
+        want = [(i, b) for i, b in ((i, box_of(d, cam.w, cam.h)) for i, d in enumerate(det.detections)) if b is not None]
+        assert h.num_rois == len(want), (h.num_rois, len(want))
+        for r, (i, (x0, y0, x1, y1, clipped)) in enumerate(want):
+            rec = a["rois"][r]
+            assert (rec["x_min"], rec["y_min"], rec["x_max"], rec["y_max"]) == (x0, y0, x1, y1), "box"
+            assert (rec["flags"] & 1) == int(clipped) and rec["index"] == i
+            pts = [((x0 + x1) / 2, (y0 + y1) / 2), (x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+            ang = [cam.angles(u, v) for u, v in pts]
+            if any(x is None for x in ang):
+                skipped += 1
+                continue
+            flat = [x for p in ang for x in p]
+            assert np.max(np.abs(a["angles"][r].astype(np.float64).ravel() - flat)) <= TOL, "angles"
+            sp = sinusoids(flat[:2], L) + sinusoids(flat[2:], L)
+            assert np.max(np.abs(a["sparse"][r].astype(np.float64) - sp)) <= TOL, "sparse"
+            dense = a["dense"][r]
+            for ii in range(DH):
+                for jj in range(DW):
+                    p = cam.angles(x0 + (jj + 0.5) * (x1 - x0) / DW, y0 + (ii + 0.5) * (y1 - y0) / DH)
+                    if p is None:
+                        skipped += 1
+                        continue
+                    for k in range(L):
+                        f = 2**k
+                        ref = [math.sin(f * p[0]), math.cos(f * p[0]), math.sin(f * p[1]), math.cos(f * p[1])]
+                        assert np.max(np.abs(dense[4 * k:4 * k + 4, ii, jj] - ref)) <= TOL, ("dense", key, r)
+            checked += 1
+        sample.delete()
+        frames += 1
+    assert checked >= 30, checked
+    print(f"ok {frames} frames, {checked} ROIs against the f64 reference; {skipped} points beyond a fold skipped", flush=True)
+
+
+if __name__ == "__main__":
+    main()
