@@ -95,8 +95,12 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Benchmark replay (3000 frames x 30 boxes) against reading alone and against Python.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "shm")]
         replay: bool,
+        /// Benchmark shared-memory latency (frame assembled -> subscriber holds it) against
+        /// raw iceoryx2 of the same payload sizes.
+        #[arg(long)]
+        shm: bool,
     },
 }
 
@@ -129,11 +133,11 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 .map_err(|e| Failure::Usage(anyhow::anyhow!(e)))?;
             commands::encode::run(camera_info, &boxes, &p)
         }
-        Some(Command::Bench {
-            json,
-            replay: false,
-        }) => commands::bench::run(*json),
-        Some(Command::Bench { json, replay: true }) => commands::bench::run_replay(*json),
+        Some(Command::Bench { json, replay, shm }) => match (replay, shm) {
+            (true, _) => commands::bench::run_replay(*json),
+            (_, true) => commands::bench_shm::run(*json),
+            _ => commands::bench::run(*json),
+        },
         Some(Command::Replay {
             input,
             out,

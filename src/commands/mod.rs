@@ -1,6 +1,7 @@
 //! The subcommands behind `main`: each takes parsed arguments and does one job.
 
 pub mod bench;
+pub mod bench_shm;
 pub mod demo;
 pub mod encode;
 pub mod inspect;

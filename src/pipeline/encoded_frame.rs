@@ -47,6 +47,9 @@ pub struct EncodedFrame {
     /// The blocks when the pipeline encoded into its own memory (`Pipeline::next_frame`);
     /// empty when the caller supplied the blocks.
     pub(crate) owned: OwnedBlocks,
+    /// `owned` holds this frame's encodings. Its vectors keep their length between frames,
+    /// so a frame of the same shape is not zeroed before being overwritten.
+    pub(crate) owned_valid: bool,
     /// Crop format; `None` when crops are off or missing this frame.
     pub crop_format: Option<PixelFormat>,
     /// The image's encoding name as received, and its byte order (mono16).
@@ -110,23 +113,12 @@ impl OwnedBlocks {
         self.dense.resize(s.dense, 0.0);
         self.crops.resize(s.crops, 0);
     }
-    pub(crate) fn clear(&mut self) {
-        self.resize(&BlockSizes::default());
-    }
     pub(crate) fn as_mut(&mut self) -> FrameBlocks<'_> {
         FrameBlocks {
             angles: &mut self.angles,
             sparse: &mut self.sparse,
             dense: &mut self.dense,
             crops: &mut self.crops,
-        }
-    }
-    fn view(&self) -> BlockView<'_> {
-        BlockView {
-            angles: &self.angles,
-            sparse: &self.sparse,
-            dense: &self.dense,
-            crops: &self.crops,
         }
     }
 }
@@ -151,13 +143,35 @@ impl EncodedFrame {
         }
     }
 
-    /// The blocks `Pipeline::next_frame` encoded into.
+    /// The blocks `Pipeline::next_frame` encoded into; empty when the frame was encoded
+    /// into blocks the caller supplied.
     pub fn blocks(&self) -> BlockView<'_> {
-        self.owned.view()
+        let s = self.block_sizes();
+        let o = &self.owned;
+        match (
+            self.owned_valid,
+            o.angles.get(..s.angles),
+            o.sparse.get(..s.sparse),
+            o.dense.get(..s.dense),
+            o.crops.get(..s.crops),
+        ) {
+            (true, Some(angles), Some(sparse), Some(dense), Some(crops)) => BlockView {
+                angles,
+                sparse,
+                dense,
+                crops,
+            },
+            _ => BlockView {
+                angles: &[],
+                sparse: &[],
+                dense: &[],
+                crops: &[],
+            },
+        }
     }
 
     pub(crate) fn clear_blocks(&mut self) {
-        self.owned.clear();
+        self.owned_valid = false;
     }
 
     /// Bytes per ROI of the crops block (0 without crops).
@@ -178,7 +192,7 @@ impl EncodedFrame {
                 encoding: self.crop_encoding.clone(),
                 is_bigendian: u8::from(self.crop_big_endian),
                 step: self.crop_width * f.bytes_per_pixel() as u32,
-                data: b.crops[i * n..(i + 1) * n].to_vec(),
+                data: part(b.crops, i, n).to_vec(),
             },
             _ => Image::default(),
         }
@@ -219,12 +233,12 @@ impl EncodedFrame {
                     x_max: r.x_max,
                     y_max: r.y_max,
                     clipped: r.clipped,
-                    angles: b.angles[10 * i..10 * i + 10].to_vec(),
-                    sparse: b.sparse[i * self.sparse_len..(i + 1) * self.sparse_len].to_vec(),
+                    angles: part(b.angles, i, 10).to_vec(),
+                    sparse: part(b.sparse, i, self.sparse_len).to_vec(),
                     dense_channels: self.dense_channels,
                     dense_height: self.dense_height,
                     dense_width: self.dense_width,
-                    dense: b.dense[i * d..(i + 1) * d].to_vec(),
+                    dense: part(b.dense, i, d).to_vec(),
                     crop: self.crop_image(&b, i),
                 })
                 .collect(),
@@ -262,12 +276,12 @@ impl EncodedFrame {
                 w.f64(v);
             }
             w.u8(u8::from(r.clipped));
-            w.f32s(&b.angles[10 * i..10 * i + 10]);
-            w.f32s(&b.sparse[i * self.sparse_len..(i + 1) * self.sparse_len]);
+            w.f32s(part(b.angles, i, 10));
+            w.f32s(part(b.sparse, i, self.sparse_len));
             w.u32(self.dense_channels);
             w.u32(self.dense_height);
             w.u32(self.dense_width);
-            w.f32s(&b.dense[i * d..(i + 1) * d]);
+            w.f32s(part(b.dense, i, d));
             // The crop as a sensor_msgs/Image (empty: 0 x 0, "", no data).
             let n = self.crop_len();
             match self.crop_format {
@@ -278,7 +292,7 @@ impl EncodedFrame {
                     w.string(&self.crop_encoding);
                     w.u8(u8::from(self.crop_big_endian));
                     w.u32(self.crop_width * f.bytes_per_pixel() as u32);
-                    w.bytes(&b.crops[i * n..(i + 1) * n]);
+                    w.bytes(part(b.crops, i, n));
                 }
                 _ => {
                     w.header(&Header::default());
@@ -292,6 +306,12 @@ impl EncodedFrame {
             }
         }
     }
+}
+
+/// Entry `i` of `n`-element entries in `v`, or nothing if `v` is too short (blocks of
+/// the wrong size are a caller's bug; they give empty entries rather than a panic).
+fn part<T>(v: &[T], i: usize, n: usize) -> &[T] {
+    v.get(i * n..(i + 1) * n).unwrap_or(&[])
 }
 
 /// Little-endian CDR primitives, aligned relative to the payload after the 4-byte

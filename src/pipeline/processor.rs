@@ -198,6 +198,7 @@ impl Pipeline {
         blocks.resize(&sizes);
         let ok = self.encode_prepared(blocks.as_mut());
         self.frame.owned = blocks;
+        self.frame.owned_valid = ok.is_ok();
         ok.map(|()| &self.frame)
     }
 
