@@ -245,7 +245,10 @@ pub fn run(json: bool) -> CmdResult {
     }
     let report = ShmReport { raw, cases };
     if json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(anyhow::Error::from)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(anyhow::Error::from)?
+        );
         return Ok(());
     }
     println!("raw iceoryx2 publish -> receive (same thread), by payload size:");
