@@ -511,3 +511,75 @@ fn shared_memory_crops_and_output_file_equal_the_in_process_path() {
         assert_eq!(&flat, shm, "shared-memory crops equal the message's");
     }
 }
+
+#[test]
+fn a_node_killed_with_sigkill_leaves_nothing_that_stops_the_next() {
+    let dir = common::temp_dir("shm_stale");
+    let inp = dir.join("in.mcap");
+    let (code, _, err) = kpe(&["synth", "--out", s(&inp), "--frames", "40"]);
+    assert_eq!(code, 0, "{err}");
+    let svc = service("stale");
+    let replay = |rate: &str| {
+        Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+            .args([
+                "replay",
+                s(&inp),
+                "--out",
+                s(&dir.join(format!("out{rate}.mcap"))),
+                "--publish",
+                "iceoryx2",
+                "--rate",
+                rate,
+                "--ros-args",
+                "-p",
+                &format!("iceoryx2.service:={svc}"),
+                "-p",
+                "iceoryx2.buffer_size:=8",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("replay")
+    };
+    let sub = ShmSubscriber::new(
+        &ShmSettings {
+            service: svc.clone(),
+            max_subscribers: 8,
+            buffer_size: 8,
+        },
+        "kpe_test_stale",
+    )
+    .expect("subscriber");
+    let wait_frame = |what: &str| {
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        loop {
+            if let Some(f) = sub.receive().expect("receive") {
+                return f.header().sequence;
+            }
+            assert!(std::time::Instant::now() < deadline, "{what}");
+            sub.wait(Duration::from_millis(1));
+        }
+    };
+    let mut first = replay("0.5");
+    wait_frame("frames from the first node");
+    first.kill().expect("SIGKILL");
+    first.wait().expect("reap");
+    // The dead node's service, publisher and samples are still registered; the next node
+    // reclaims them and publishes from sequence 0.
+    let second = replay("4");
+    let mut seqs = Vec::new();
+    while seqs.len() < 40 {
+        let seq = wait_frame("frames from the second node");
+        if seqs.is_empty() && seq != 0 {
+            continue; // a last sample of the first node still in our buffer
+        }
+        seqs.push(seq);
+    }
+    assert_eq!(seqs, (0..40).collect::<Vec<u64>>());
+    let done = second.wait_with_output().expect("second");
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+}
