@@ -187,7 +187,7 @@ impl<'a> CropSource<'a> {
             }
             .into());
         }
-        let CropScratch { taps, row } = scratch;
+        let CropScratch { taps, row, gather } = scratch;
         taps.clear();
         let wm = (self.width - 1) as f64;
         taps.extend((0..shape.width).map(|j| {
@@ -208,6 +208,7 @@ impl<'a> CropSource<'a> {
         let span = (hi - lo + 1) * ch;
         // Four spare floats: the vector blend reads four channels from any tap.
         row.resize(span + 4, 0.0);
+        let gathered = self.format != PixelFormat::Mono16 && gather.build(taps, ch, span);
         let hm = (self.height - 1) as f64;
         for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
             let t = Tap::new(
@@ -252,6 +253,9 @@ impl<'a> CropSource<'a> {
                     *d = a + t.w * (b - a);
                 }
             }
+            if gathered && gather.blend(row, out_row) {
+                continue;
+            }
             match self.format {
                 PixelFormat::Mono8 => blend_row::<1>(row, taps, out_row),
                 PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row_x4::<3>(row, taps, out_row),
@@ -280,6 +284,98 @@ impl<'a> CropSource<'a> {
 pub struct CropScratch {
     taps: Vec<Tap>,
     row: Vec<f32>,
+    gather: GatherTaps,
+}
+
+/// The horizontal taps expanded to one entry per output byte (pixel x channel), for the
+/// AVX2 gather pass: eight output bytes per step, whatever the channel count.
+#[derive(Debug, Clone, Default)]
+struct GatherTaps {
+    i0: Vec<i32>,
+    i1: Vec<i32>,
+    w: Vec<f32>,
+    /// The CPU has AVX2 (checked once per crop; std caches the answer).
+    avx2: bool,
+}
+
+impl GatherTaps {
+    /// Expands `taps`; false (use the other passes) without AVX2 or if an index could
+    /// leave a row of `span` floats.
+    fn build(&mut self, taps: &[Tap], ch: usize, span: usize) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.avx2 = std::arch::is_x86_feature_detected!("avx2");
+        }
+        if !self.avx2 || span > i32::MAX as usize {
+            return false;
+        }
+        self.i0.clear();
+        self.i1.clear();
+        self.w.clear();
+        for t in taps {
+            if t.i0.max(t.i1) + ch > span {
+                return false;
+            }
+            for c in 0..ch {
+                self.i0.push((t.i0 + c) as i32);
+                self.i1.push((t.i1 + c) as i32);
+                self.w.push(t.w);
+            }
+        }
+        true
+    }
+
+    /// Blends one output row; false if it could not (then nothing was written).
+    fn blend(&self, row: &[f32], out: &mut [u8]) -> bool {
+        if out.len() != self.i0.len() || !self.avx2 {
+            return false;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: AVX2 is present (checked in `build`), and `build` checked that every
+            // index is inside the row; lengths were checked just above.
+            unsafe { self.blend_avx2(row, out) };
+            true
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
+
+    /// Same arithmetic as the scalar pass (`a + w * (b - a)`, no FMA, round to nearest even)
+    /// so every path gives the same bytes. Hand-written: gathers are not auto-vectorised.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn blend_avx2(&self, row: &[f32], out: &mut [u8]) {
+        use std::arch::x86_64::*;
+        let n = out.len();
+        let base = row.as_ptr();
+        let mut k = 0;
+        while k + 8 <= n {
+            // SAFETY: k + 8 <= n = len of i0, i1, w and out; gathered indices are < row.len().
+            unsafe {
+                let ia = _mm256_loadu_si256(self.i0.as_ptr().add(k).cast());
+                let ib = _mm256_loadu_si256(self.i1.as_ptr().add(k).cast());
+                let a = _mm256_i32gather_ps::<4>(base, ia);
+                let b = _mm256_i32gather_ps::<4>(base, ib);
+                let w = _mm256_loadu_ps(self.w.as_ptr().add(k));
+                let v = _mm256_add_ps(a, _mm256_mul_ps(w, _mm256_sub_ps(b, a)));
+                let i = _mm256_cvtps_epi32(v);
+                let p16 =
+                    _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256::<1>(i));
+                let p8 = _mm_packus_epi16(p16, p16);
+                _mm_storel_epi64(out.as_mut_ptr().add(k).cast(), p8);
+            }
+            k += 8;
+        }
+        for ((d, (&ia, &ib)), &w) in out[k..]
+            .iter_mut()
+            .zip(self.i0[k..].iter().zip(&self.i1[k..]))
+            .zip(&self.w[k..])
+        {
+            let (a, b) = (row[ia as usize], row[ib as usize]);
+            *d = round_bits(a + w * (b - a)) as u8;
+        }
+    }
 }
 
 /// One bilinear tap along an axis: the two pixels around a coordinate and the weight of the
