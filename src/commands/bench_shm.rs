@@ -169,10 +169,9 @@ fn case(params: &Parameters, boxes: usize, iters: usize) -> anyhow::Result<CaseT
     let mut encode_only = Vec::with_capacity(iters);
     let mut send_receive = Vec::with_capacity(iters);
     let mut payload = 0;
-    let mut frame = 0u32;
     for i in 0..2 * (iters + 5) {
+        let frame = i as u32;
         pipeline.push_detections(detections(boxes, frame), u64::from(frame));
-        frame += 1;
         // The frame is assembled once it is pushed; the clock starts here.
         let t0 = Instant::now();
         if pipeline.prepare_next().is_none() {
@@ -222,10 +221,14 @@ pub fn run(json: bool) -> CmdResult {
             publish_receive: raw_round_trip(len, iters)?,
         });
     }
-    let mut sparse = Parameters::default();
-    sparse.mode = Mode::Sparse;
-    let mut dense = Parameters::default();
-    dense.mode = Mode::Both;
+    let sparse = Parameters {
+        mode: Mode::Sparse,
+        ..Parameters::default()
+    };
+    let mut dense = Parameters {
+        mode: Mode::Both,
+        ..Parameters::default()
+    };
     dense.encoding.dense.height = 32;
     dense.encoding.dense.width = 32;
     let mut cases = Vec::new();
