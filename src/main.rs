@@ -195,9 +195,10 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
         }
         Some(Command::Demo { out }) => commands::demo::run(out),
         Some(Command::Inspect { file }) => commands::inspect::run(file),
-        Some(Command::Run) | None => Err(Failure::Usage(anyhow::anyhow!(
-            "the ROS 2 node (kpe_node run) is not available in this version of kpe_node; see kpe_node --help"
-        ))),
+        Some(Command::Run) | None => {
+            let p = params()?;
+            kpe_node::io::ros2::run(p, &ros).map_err(|e| Failure::Runtime(e.into()))
+        }
     }
 }
 

@@ -11,13 +11,14 @@ use serde::Serialize;
 
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs, load_calibration};
+use crate::io::emit::emit_ready;
 use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
 use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{BlockView, Counters, EncodedFrame, Pipeline};
+use crate::pipeline::{Counters, Pipeline};
 
 /// How to pace and what to write.
 #[derive(Debug, Clone)]
@@ -178,40 +179,21 @@ fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Re
     Ok(())
 }
 
-/// Where encoded frames go.
-struct Outputs<'a> {
-    writer: Option<&'a mut Ros2McapWriter>,
+/// Emits ready frames to the output file (when there is one).
+fn emit(
+    pipeline: &mut Pipeline,
+    shm: Option<&mut ShmPublisher>,
+    buf: &mut Vec<u8>,
+    mut writer: Option<&mut Ros2McapWriter>,
     channel: Option<u16>,
-    shm: Option<&'a mut ShmPublisher>,
-    buf: &'a mut Vec<u8>,
-}
-
-impl Outputs<'_> {
-    /// Encodes every ready frame once, into shared memory when it is on (the MCAP record is
-    /// then written from the sample itself), else into the pipeline's own blocks.
-    fn emit_ready(&mut self, pipeline: &mut Pipeline) -> Result<(), Failure> {
-        while pipeline.prepare_next().is_some() {
-            let mut written: anyhow::Result<()> = Ok(());
-            let mut record = |frame: &EncodedFrame, view: BlockView<'_>| {
-                if let (Some(w), Some(id)) = (self.writer.as_deref_mut(), self.channel) {
-                    frame.write_cdr_with(view, self.buf);
-                    written = w
-                        .write(id, frame.log_time, frame.log_time, self.buf)
-                        .map_err(anyhow::Error::from);
-                }
-            };
-            let encoded = match self.shm.as_deref_mut() {
-                Some(shm) => shm.publish_prepared(pipeline, record).map(|_| ()),
-                None => pipeline
-                    .encode_prepared_owned()
-                    .map(|frame| record(frame, frame.blocks())),
-            };
-            // A frame that failed to encode is counted by the pipeline; go on.
-            let _ = encoded;
-            written.map_err(Failure::Runtime)?;
+) -> Result<(), Failure> {
+    emit_ready(pipeline, shm, buf, |frame, cdr| {
+        if let (Some(w), Some(id)) = (writer.as_deref_mut(), channel) {
+            w.write(id, frame.log_time, frame.log_time, cdr)?;
         }
-        Ok(())
-    }
+        Ok::<(), Failure>(())
+    })?;
+    Ok(())
 }
 
 /// Replays `log` through a pipeline built from `params`, writing to `out` when given.
@@ -306,13 +288,13 @@ pub fn replay_log(
         } else if ch.topic == topics.image {
             pipeline.push_image_cdr(&m.data);
         }
-        let mut out = Outputs {
-            writer: writer.as_mut(),
-            channel: out_channel,
-            shm: shm.as_mut(),
-            buf: &mut buf,
-        };
-        out.emit_ready(&mut pipeline)?;
+        emit(
+            &mut pipeline,
+            shm.as_mut(),
+            &mut buf,
+            writer.as_mut(),
+            out_channel,
+        )?;
         consumed += m.data.len() as u64;
         if consumed > 1 << 20 {
             progress.inc(consumed);
@@ -321,13 +303,13 @@ pub fn replay_log(
         Ok(())
     })?;
     pipeline.finish();
-    Outputs {
-        writer: writer.as_mut(),
-        channel: out_channel,
-        shm: shm.as_mut(),
-        buf: &mut buf,
-    }
-    .emit_ready(&mut pipeline)?;
+    emit(
+        &mut pipeline,
+        shm.as_mut(),
+        &mut buf,
+        writer.as_mut(),
+        out_channel,
+    )?;
     progress.finish_and_clear();
     if let Some(w) = writer {
         w.finish()?;

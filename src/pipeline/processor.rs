@@ -117,6 +117,26 @@ impl Pipeline {
         &self.params
     }
 
+    /// New encoding parameters for the frames after this call (the ROS 2 parameter
+    /// services). Start-up-only parameters (queues, sync, crops on/off) are not re-read.
+    pub fn set_params(&mut self, params: &Parameters) {
+        self.params = params.clone();
+        self.enc = params.encoding_params();
+        // The models depend on `lens` and `image_is_rectified`.
+        self.cache = CameraModelCache::default();
+    }
+
+    /// An input that arrived but could not be decoded (by a transport's own decoder).
+    pub fn note_undecodable(&mut self, what: &str, detections: bool, error: String) {
+        if detections {
+            self.counters.frames_in += 1;
+            self.counters.skipped_bad_payload += 1;
+        } else {
+            self.counters.inputs_bad_payload += 1;
+        }
+        self.last_problem = Some(format!("undecodable {what}: {error}"));
+    }
+
     /// Calibration used until a CameraInfo arrives (`camera_info_url`).
     pub fn set_fallback_camera_info(&mut self, info: CameraInfo) {
         self.assembler.set_fallback_camera_info(info);
@@ -158,6 +178,14 @@ impl Pipeline {
         self.counters.frames_in += 1;
         self.assembler
             .push_detections(det, log_time, &mut self.counters);
+    }
+
+    /// A decoded image (used only when crops are on).
+    pub fn push_image(&mut self, img: Image) {
+        self.counters.images_in += 1;
+        if self.params.crops_enabled {
+            self.assembler.push_image(img, &mut self.counters);
+        }
     }
 
     /// A CDR `sensor_msgs/Image`; only decoded when crops are on (otherwise not needed).

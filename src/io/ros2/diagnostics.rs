@@ -1,0 +1,264 @@
+//! `/diagnostics` in diagnostic_updater's style: one status per task, named
+//! `kpe_encoder: <task>`, with rates, latency and drop counts as key-values. The clock is
+//! the caller's, so this file is plain arithmetic.
+
+use std::time::Duration;
+
+use crate::io::iceoryx2::ShmCounters;
+use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use crate::msgs::std_msgs::Header;
+use crate::pipeline::Counters;
+
+/// Inputs silent for this long make the input status WARN (ERROR after 4x).
+pub const STALE_AFTER: Duration = Duration::from_secs(3);
+
+/// What the node saw since the last report, and the totals.
+#[derive(Debug, Default)]
+pub struct DiagnosticsState {
+    last: Counters,
+    latencies_us: Vec<f64>,
+    since_detections: Option<Duration>,
+}
+
+fn kv(key: &str, value: impl ToString) -> KeyValue {
+    KeyValue {
+        key: key.into(),
+        value: value.to_string(),
+    }
+}
+
+fn status(
+    level: u8,
+    task: &str,
+    node: &str,
+    message: String,
+    values: Vec<KeyValue>,
+) -> DiagnosticStatus {
+    DiagnosticStatus {
+        level,
+        name: format!("{node}: {task}"),
+        message,
+        hardware_id: String::new(),
+        values,
+    }
+}
+
+impl DiagnosticsState {
+    /// One frame's latency, from its detections arriving to its outputs being sent.
+    pub fn record_latency(&mut self, d: Duration) {
+        if self.latencies_us.len() < 100_000 {
+            self.latencies_us.push(d.as_secs_f64() * 1e6);
+        }
+    }
+
+    /// Time since the last detections arrived (`None`: never).
+    pub fn set_since_detections(&mut self, d: Option<Duration>) {
+        self.since_detections = d;
+    }
+
+    /// The report for the `period` just ended.
+    pub fn report(
+        &mut self,
+        node: &str,
+        header: Header,
+        period: Duration,
+        c: &Counters,
+        shm: Option<&ShmCounters>,
+        ros2_published: u64,
+        last_problem: Option<&str>,
+    ) -> DiagnosticArray {
+        let secs = period.as_secs_f64().max(1e-3);
+        let rate =
+            |now: u64, before: u64| format!("{:.2}", now.saturating_sub(before) as f64 / secs);
+        let l = &self.last;
+
+        // Inputs.
+        let (level, message) = match self.since_detections {
+            None => (
+                DiagnosticStatus::WARN,
+                "no detections received yet".to_string(),
+            ),
+            Some(d) if d > 4 * STALE_AFTER => (
+                DiagnosticStatus::ERROR,
+                format!("no detections for {:.1} s", d.as_secs_f64()),
+            ),
+            Some(d) if d > STALE_AFTER => (
+                DiagnosticStatus::WARN,
+                format!("no detections for {:.1} s", d.as_secs_f64()),
+            ),
+            Some(_) => (DiagnosticStatus::OK, "receiving".to_string()),
+        };
+        let inputs = status(
+            level,
+            "inputs",
+            node,
+            message,
+            vec![
+                kv("detections rate (Hz)", rate(c.frames_in, l.frames_in)),
+                kv(
+                    "camera_info rate (Hz)",
+                    rate(c.camera_infos_in, l.camera_infos_in),
+                ),
+                kv("image rate (Hz)", rate(c.images_in, l.images_in)),
+                kv("detections received", c.frames_in),
+                kv("camera_infos received", c.camera_infos_in),
+                kv("images received", c.images_in),
+                kv(
+                    "undecodable inputs",
+                    c.inputs_bad_payload + c.skipped_bad_payload,
+                ),
+            ],
+        );
+
+        // Encoding.
+        self.latencies_us.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            let v = &self.latencies_us;
+            if v.is_empty() {
+                "n/a".to_string()
+            } else {
+                format!("{:.1}", v[((v.len() - 1) as f64 * q).round() as usize])
+            }
+        };
+        let bad_cal =
+            c.skipped_bad_calibration - l.skipped_bad_calibration.min(c.skipped_bad_calibration);
+        let no_info = c
+            .skipped_no_camera_info
+            .saturating_sub(l.skipped_no_camera_info);
+        let (level, message) = if bad_cal > 0 {
+            (
+                DiagnosticStatus::ERROR,
+                format!(
+                    "{bad_cal} frames skipped for a bad calibration: {}",
+                    last_problem.unwrap_or("")
+                ),
+            )
+        } else if no_info > 0 {
+            (
+                DiagnosticStatus::WARN,
+                format!("{no_info} frames skipped: no camera info"),
+            )
+        } else if c.queue_drops > l.queue_drops {
+            (
+                DiagnosticStatus::WARN,
+                "queues overflowed: oldest inputs dropped".to_string(),
+            )
+        } else {
+            (DiagnosticStatus::OK, "ok".to_string())
+        };
+        let encoding = status(
+            level,
+            "encoding",
+            node,
+            message,
+            vec![
+                kv("frames encoded rate (Hz)", rate(c.frames_out, l.frames_out)),
+                kv("frames encoded", c.frames_out),
+                kv("rois encoded", c.rois_encoded),
+                kv("latency p50 (us)", pct(0.5)),
+                kv("latency max (us)", pct(1.0)),
+                kv("skipped: no camera info", c.skipped_no_camera_info),
+                kv("skipped: bad calibration", c.skipped_bad_calibration),
+                kv("skipped: undecodable detections", c.skipped_bad_payload),
+                kv("skipped: out of order", c.out_of_order),
+                kv("queue drops", c.queue_drops),
+                kv("boxes dropped: non-finite", c.boxes_invalid_nonfinite),
+                kv("boxes dropped: empty", c.boxes_invalid_empty),
+                kv("boxes dropped: over limits", c.boxes_over_limit),
+                kv("frames without crops: no image", c.crops_no_image),
+                kv("frames without crops: not croppable", c.crops_failed),
+            ],
+        );
+
+        // Outputs.
+        let mut values = vec![kv("ros2 frames published", ros2_published)];
+        let mut level = DiagnosticStatus::OK;
+        let mut message = "ok".to_string();
+        if let Some(s) = shm {
+            values.push(kv("iceoryx2 frames sent", s.frames_sent));
+            values.push(kv("iceoryx2 loan failures", s.loan_failures));
+            values.push(kv("iceoryx2 send failures", s.send_failures));
+            if s.loan_failures + s.send_failures > 0 {
+                level = DiagnosticStatus::WARN;
+                message = "some frames did not reach shared memory".into();
+            }
+        }
+        let outputs = status(level, "outputs", node, message, values);
+
+        self.last = c.clone();
+        self.latencies_us.clear();
+        DiagnosticArray {
+            header,
+            status: vec![inputs, encoding, outputs],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_follow_inputs_and_calibrations() {
+        let mut d = DiagnosticsState::default();
+        let c = Counters::default();
+        let r = d.report(
+            "kpe_encoder",
+            Header::default(),
+            Duration::from_secs(1),
+            &c,
+            None,
+            0,
+            None,
+        );
+        assert_eq!(r.status[0].name, "kpe_encoder: inputs");
+        assert_eq!(r.status[0].level, DiagnosticStatus::WARN);
+        d.set_since_detections(Some(Duration::from_millis(10)));
+        let c = Counters {
+            frames_in: 30,
+            frames_out: 28,
+            skipped_bad_calibration: 2,
+            ..Counters::default()
+        };
+        d.record_latency(Duration::from_micros(40));
+        let r = d.report(
+            "kpe_encoder",
+            Header::default(),
+            Duration::from_secs(1),
+            &c,
+            None,
+            28,
+            Some("K is zero"),
+        );
+        assert_eq!(r.status[0].level, DiagnosticStatus::OK);
+        assert_eq!(r.status[1].level, DiagnosticStatus::ERROR);
+        assert!(r.status[1].message.contains("K is zero"));
+        let get = |s: &DiagnosticStatus, k: &str| {
+            s.values
+                .iter()
+                .find(|v| v.key == k)
+                .map(|v| v.value.clone())
+        };
+        assert_eq!(
+            get(&r.status[0], "detections rate (Hz)").as_deref(),
+            Some("30.00")
+        );
+        assert_eq!(
+            get(&r.status[1], "latency p50 (us)").as_deref(),
+            Some("40.0")
+        );
+        // Next period: nothing new is bad, but detections stopped.
+        d.set_since_detections(Some(Duration::from_secs(20)));
+        let r = d.report(
+            "kpe_encoder",
+            Header::default(),
+            Duration::from_secs(1),
+            &c,
+            None,
+            28,
+            None,
+        );
+        assert_eq!(r.status[0].level, DiagnosticStatus::ERROR);
+        assert_eq!(r.status[1].level, DiagnosticStatus::OK);
+    }
+}

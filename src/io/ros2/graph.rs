@@ -1,0 +1,132 @@
+//! `RosGraph`: a ros2-client context and node with its spinner on a thread of its own, and
+//! the QoS profiles and names of SPEC §5.
+
+use std::time::Duration;
+
+use ros2_client::{
+    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
+    qos::{Durability, History, Reliability, WhenFull},
+};
+use thiserror::Error;
+
+use crate::config::{NODE_NAME, QosInput, RosArgs};
+
+#[derive(Debug, Error)]
+pub enum GraphError {
+    #[error("ROS_DOMAIN_ID {0:?} is not a domain id (0-232)")]
+    BadDomain(String),
+    #[error("node name {name:?} in namespace {ns:?}: {reason}")]
+    BadNodeName {
+        name: String,
+        ns: String,
+        reason: String,
+    },
+    #[error("topic name {0:?} is not a valid ROS 2 name")]
+    BadTopic(String),
+    #[error("type name {0:?} is not pkg/msg/Type")]
+    BadType(String),
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+/// The sensor-data profile of rclcpp (best effort, volatile, keep last 5).
+pub const SENSOR_DATA: QosProfile = QosProfile {
+    reliability: Reliability::BestEffort,
+    history: History::KeepLast { depth: 5 },
+    ..QosProfile::subscription_default()
+};
+
+/// Reliable, volatile, keep last 10 (rclcpp's default).
+pub const RELIABLE_10: QosProfile = QosProfile {
+    reliability: Reliability::Reliable {
+        when_full: WhenFull::Wait(Duration::from_millis(100)),
+    },
+    durability: Durability::Volatile,
+    history: History::KeepLast { depth: 10 },
+    ..QosProfile::subscription_default()
+};
+
+pub fn input_qos(q: QosInput) -> QosProfile {
+    match q {
+        QosInput::SensorData => SENSOR_DATA,
+        QosInput::Reliable => RELIABLE_10,
+    }
+}
+
+/// `ROS_DOMAIN_ID`, default 0.
+pub fn domain_id() -> Result<u16, GraphError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => match s.trim().parse::<u16>() {
+            Ok(d) if d <= 232 => Ok(d),
+            _ => Err(GraphError::BadDomain(s)),
+        },
+        Err(_) => Ok(0),
+    }
+}
+
+/// A ROS 2 topic name, absolute or relative to the node's namespace.
+pub fn topic_name(topic: &str) -> Result<Name, GraphError> {
+    Name::parse(topic).map_err(|_| GraphError::BadTopic(topic.to_string()))
+}
+
+/// `pkg/msg/Type` (or `pkg/Type`) as ros2-client's type name.
+pub fn type_name(full: &str) -> Result<MessageTypeName, GraphError> {
+    let parts: Vec<&str> = full.split('/').collect();
+    match parts.as_slice() {
+        [pkg, "msg", t] | [pkg, t] if !pkg.is_empty() && !t.is_empty() => {
+            Ok(MessageTypeName::new(pkg, t))
+        }
+        _ => Err(GraphError::BadType(full.to_string())),
+    }
+}
+
+pub struct RosGraph {
+    pub context: Context,
+    pub node: Node,
+}
+
+impl RosGraph {
+    /// A node named by `-r __node:=` / `-r __ns:=` (default `kpe_encoder` in `/`), with rosout
+    /// and `options`' parameters; its spinner runs on its own thread.
+    pub fn new(
+        ros: &RosArgs,
+        default_name: &str,
+        options: NodeOptions,
+    ) -> Result<Self, GraphError> {
+        let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))
+            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
+        let name = ros
+            .node_name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
+        let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+        let ns = if ns.starts_with('/') {
+            ns
+        } else {
+            format!("/{ns}")
+        };
+        let node_name = NodeName::new(&ns, &name).map_err(|e| GraphError::BadNodeName {
+            name: name.clone(),
+            ns: ns.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        let mut node = context
+            .new_node(node_name, options.enable_rosout(true))
+            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
+        std::thread::Builder::new()
+            .name("ros2-spinner".into())
+            .spawn(move || {
+                let _ = futures::executor::block_on(spinner.spin());
+            })
+            .map_err(|e| GraphError::Dds(format!("spinner thread: {e}")))?;
+        Ok(Self { context, node })
+    }
+
+    pub fn default_name() -> &'static str {
+        NODE_NAME
+    }
+}

@@ -1,0 +1,238 @@
+"""A ROS 2 peer over Cyclone DDS (cyclonedds from PyPI; types in dds_types.py), for kpe_node's
+node tests. Run only inside a private network namespace (see tests/ros2_node.rs).
+
+usage:
+  dds_peer.py check N          parameters over the services, then N frames checked against f64,
+                               then the diagnostics
+  dds_peer.py publish N RATE   publish N frames (camera info + detections) at RATE Hz, print "sent N"
+  dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
+"""
+
+import math
+import sys
+import time
+
+from cyclonedds.core import Listener, Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+import dds_types as T
+from ros_defs import Camera, box_of, sinusoids
+
+TOL = 2e-6
+NODE = "kpe_encoder"
+RELIABLE = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.History.KeepLast(100),
+    Policy.DataRepresentation(use_cdrv0_representation=True),
+)
+KEEP_ALL = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.History.KeepAll,
+    Policy.DataRepresentation(use_cdrv0_representation=True),
+)
+SERVICE = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.History.KeepLast(1),
+    Policy.DataRepresentation(use_cdrv0_representation=True),
+)
+
+
+def camera_info(stamp):
+    fx, cx, cy = 721.5377, 609.5593, 172.854
+    return T.CameraInfo(
+        header=T.Header(stamp=stamp, frame_id="cam0"), height=375, width=1242,
+        distortion_model="plumb_bob", d=[-0.3691481, 0.1968681, 0.001353473, 0.0005677587, -0.06770705],
+        k=[fx, 0, cx, 0, fx, cy, 0, 0, 1], r=[1.0, 0, 0, 0, 1, 0, 0, 0, 1],
+        p=[fx, 0, cx, 0, 0, fx, cy, 0, 0, 0, 1, 0],
+    )
+
+
+def detections(stamp, i, n=20):
+    dets = []
+    for b in range(n):
+        k = i * 7 + b * 13
+        det = T.Detection2D(header=T.Header(stamp=stamp, frame_id="cam0"), id=f"d{b}")
+        det.bbox.center.position.x = 40.0 + (k * 37.0) % 1160.0
+        det.bbox.center.position.y = 30.0 + (k * 23.0) % 320.0
+        det.bbox.size_x = 10.0 + (k * 3.0) % 60.0
+        det.bbox.size_y = 8.0 + (k * 5.0) % 50.0
+        dets.append(det)
+    return T.Detection2DArray(header=T.Header(stamp=stamp, frame_id="cam0"), detections=dets)
+
+
+def stamp_of(i):
+    t = 1_750_000_000 * 10**9 + i * 33_333_333
+    return T.Time(sec=t // 10**9, nanosec=t % 10**9)
+
+
+def wait_until(what, cond, timeout=30.0):
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            sys.exit(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
+class Peer:
+    def __init__(self):
+        self.dp = DomainParticipant()
+        self.info_w = DataWriter(self.dp, Topic(self.dp, "rt/camera/camera_info", T.CameraInfo), qos=RELIABLE)
+        self.det_w = DataWriter(self.dp, Topic(self.dp, "rt/detections", T.Detection2DArray), qos=RELIABLE)
+
+    def reader(self, topic, typ, qos=KEEP_ALL):
+        return DataReader(self.dp, Topic(self.dp, topic, typ), qos=qos)
+
+    def wait_matched(self, *readers):
+        wait_until("kpe_node's subscriptions", lambda: self.info_w.get_matched_subscriptions() and self.det_w.get_matched_subscriptions())
+        for r in readers:
+            wait_until("kpe_node's publishers", lambda r=r: r.get_matched_publications())
+
+    def call(self, service, req_type, resp_type, request, timeout=10.0):
+        w = DataWriter(self.dp, Topic(self.dp, f"rq/{NODE}/{service}Request", req_type), qos=SERVICE)
+        r = DataReader(self.dp, Topic(self.dp, f"rr/{NODE}/{service}Reply", resp_type), qos=SERVICE)
+        wait_until(f"{service} server", lambda: w.get_matched_subscriptions() and r.get_matched_publications())
+        time.sleep(0.2)
+        w.write(request)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            got = r.take()
+            if got:
+                return got[0]
+            time.sleep(0.02)
+        sys.exit(f"no reply from {service}")
+
+
+def pv_int(v):
+    return T.ParameterValue(type=2, integer_value=v)
+
+
+def check_frames(enc_r, infos, dets, n, L):
+    got = {}
+    wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in enc_r.take(N=1000)}) or len(got) >= n), 60)
+    checked = 0
+    for key, det in dets.items():
+        m = got[key]
+        cam = Camera(infos[key])
+        assert (m.fx, m.fy, m.cx, m.cy) == (cam.fx, cam.fy, cam.cx, cam.cy)
+        assert m.num_frequencies == L and m.encoding == "kpe"
+        want = [(i, d, box_of(d, cam.w, cam.h)) for i, d in enumerate(det.detections)]
+        want = [(i, d, b) for i, d, b in want if b is not None]
+        assert len(m.rois) == len(want)
+        for roi, (i, d, (x0, y0, x1, y1, clipped)) in zip(m.rois, want):
+            assert roi.id == d.id and (roi.x_min, roi.y_min, roi.x_max, roi.y_max) == (x0, y0, x1, y1)
+            pts = [((x0 + x1) / 2, (y0 + y1) / 2), (x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+            ang = [cam.angles(u, v) for u, v in pts]
+            if any(a is None for a in ang):
+                continue  # a point beyond the lens's fold: not comparable
+            flat = [x for a in ang for x in a]
+            assert max(abs(a - b) for a, b in zip(roi.angles, flat)) <= TOL, "angles"
+            sp = sinusoids(flat[:2], L) + sinusoids(flat[2:], L)
+            assert len(roi.sparse) == len(sp) and max(abs(a - b) for a, b in zip(roi.sparse, sp)) <= TOL, "sparse"
+            checked += 1
+    return checked
+
+
+def check(n):
+    p = Peer()
+    enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
+    diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
+    p.wait_matched(enc_r, diag_r)
+
+    # Parameters: list, get, a refused set (out of range), a refused set (start-up only), a good set.
+    names = p.call("list_parameters", T.ListParametersRequest, T.ListParametersResponse, T.ListParametersRequest()).result.names
+    assert "num_frequencies" in names and "topics.output" in names, names
+    got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies", "mode"]))
+    assert got.values[0].integer_value == 4 and got.values[1].string_value == "sparse", got
+    res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
+                 T.SetParametersRequest(parameters=[T.Parameter(name="num_frequencies", value=pv_int(17))])).results[0]
+    assert not res.successful and "num_frequencies" in res.reason, res
+    res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
+                 T.SetParametersRequest(parameters=[T.Parameter(name="topics.output", value=T.ParameterValue(type=4, string_value="/x"))])).results[0]
+    assert not res.successful and "start-up" in res.reason, res
+    res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
+                 T.SetParametersRequest(parameters=[T.Parameter(name="num_frequencies", value=pv_int(3))])).results[0]
+    assert res.successful, res
+    got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies"]))
+    assert got.values[0].integer_value == 3, got
+    time.sleep(1.5)  # applied between frames, at the node's next tick
+
+    infos, dets = {}, {}
+    for i in range(n):
+        s = stamp_of(i)
+        infos[(s.sec, s.nanosec)] = camera_info(s)
+        dets[(s.sec, s.nanosec)] = detections(s, i)
+        p.info_w.write(infos[(s.sec, s.nanosec)])
+        p.det_w.write(dets[(s.sec, s.nanosec)])
+        time.sleep(0.01)
+    checked = check_frames(enc_r, infos, dets, n, 3)
+    assert checked >= n * 10, checked
+
+    # Diagnostics: the three tasks, and the counts of what was just sent.
+    def encoded_count():
+        for a in diag_r.take(N=100):
+            for s in a.status:
+                if s.name == f"{NODE}: encoding":
+                    v = {kv.key: kv.value for kv in s.values}
+                    if int(v["frames encoded"]) >= n:
+                        return a
+        return None
+    found = []
+    wait_until("diagnostics with every frame", lambda: found.append(encoded_count()) or found[-1] is not None, 10)
+    a = found[-1]
+    names = [s.name for s in a.status]
+    assert names == [f"{NODE}: inputs", f"{NODE}: encoding", f"{NODE}: outputs"], names
+    v = {kv.key: kv.value for s in a.status for kv in s.values}
+    assert int(v["detections received"]) == n and int(v["ros2 frames published"]) == n, v
+    assert v["latency p50 (us)"] != "", v
+    print(f"ok {n} frames, {checked} ROIs against f64; parameters and diagnostics checked", flush=True)
+
+
+def publish(n, rate):
+    p = Peer()
+    p.wait_matched()
+    time.sleep(0.3)
+    for i in range(n):
+        s = stamp_of(i)
+        p.info_w.write(camera_info(s))
+        p.det_w.write(detections(s, i))
+        time.sleep(1.0 / rate)
+    time.sleep(0.5)
+    print(f"sent {n}", flush=True)
+
+
+def latency(n, topic):
+    p = Peer()
+    typ = T.RoiEncodingArray if topic == "/kpe/encodings" else T.Detection2DArray
+    r = p.reader("rt" + topic, typ, RELIABLE)
+    p.wait_matched(r)
+    p.info_w.write(camera_info(stamp_of(0)))
+    time.sleep(0.5)
+    times = []
+    for i in range(n + 20):
+        msg = detections(stamp_of(i + 1), i)
+        t0 = time.perf_counter()
+        p.det_w.write(msg)
+        while not r.take(N=1):
+            pass
+        dt = time.perf_counter() - t0
+        if i >= 20:
+            times.append(dt * 1e6)
+        time.sleep(0.002)
+    times.sort()
+    print(f"{topic} p50 {times[len(times) // 2]:.1f} p99 {times[int(len(times) * 0.99)]:.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    mode = sys.argv[1]
+    if mode == "check":
+        check(int(sys.argv[2]))
+    elif mode == "publish":
+        publish(int(sys.argv[2]), float(sys.argv[3]))
+    elif mode == "latency":
+        latency(int(sys.argv[2]), sys.argv[3])
+    else:
+        sys.exit(__doc__)

@@ -1,0 +1,280 @@
+"""ROS 2 message and service types as Cyclone DDS IDL dataclasses, with the DDS type names
+rmw gives them (`pkg::msg::dds_::Type_`). Written from the .msg/.srv definitions."""
+
+from dataclasses import dataclass, field
+
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.annotations import final
+from cyclonedds.idl.types import array, float32, float64, int32, int64, sequence, uint8, uint32, uint64
+
+
+def ros(pkg, name, kind="msg"):
+    return f"{pkg}::{kind}::dds_::{name}_"
+
+
+@final
+@dataclass
+class Time(IdlStruct, typename=ros("builtin_interfaces", "Time")):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@final
+@dataclass
+class Header(IdlStruct, typename=ros("std_msgs", "Header")):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@final
+@dataclass
+class RegionOfInterest(IdlStruct, typename=ros("sensor_msgs", "RegionOfInterest")):
+    x_offset: uint32 = 0
+    y_offset: uint32 = 0
+    height: uint32 = 0
+    width: uint32 = 0
+    do_rectify: bool = False
+
+
+@final
+@dataclass
+class CameraInfo(IdlStruct, typename=ros("sensor_msgs", "CameraInfo")):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    distortion_model: str = ""
+    d: sequence[float64] = field(default_factory=list)
+    k: array[float64, 9] = field(default_factory=lambda: [0.0] * 9)
+    r: array[float64, 9] = field(default_factory=lambda: [0.0] * 9)
+    p: array[float64, 12] = field(default_factory=lambda: [0.0] * 12)
+    binning_x: uint32 = 0
+    binning_y: uint32 = 0
+    roi: RegionOfInterest = field(default_factory=RegionOfInterest)
+
+
+@final
+@dataclass
+class Point(IdlStruct, typename=ros("geometry_msgs", "Point")):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@final
+@dataclass
+class Quaternion(IdlStruct, typename=ros("geometry_msgs", "Quaternion")):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@final
+@dataclass
+class Pose(IdlStruct, typename=ros("geometry_msgs", "Pose")):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@final
+@dataclass
+class PoseWithCovariance(IdlStruct, typename=ros("geometry_msgs", "PoseWithCovariance")):
+    pose: Pose = field(default_factory=Pose)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@final
+@dataclass
+class ObjectHypothesis(IdlStruct, typename=ros("vision_msgs", "ObjectHypothesis")):
+    class_id: str = ""
+    score: float64 = 0.0
+
+
+@final
+@dataclass
+class ObjectHypothesisWithPose(IdlStruct, typename=ros("vision_msgs", "ObjectHypothesisWithPose")):
+    hypothesis: ObjectHypothesis = field(default_factory=ObjectHypothesis)
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+
+
+@final
+@dataclass
+class Point2D(IdlStruct, typename=ros("vision_msgs", "Point2D")):
+    x: float64 = 0.0
+    y: float64 = 0.0
+
+
+@final
+@dataclass
+class Pose2D(IdlStruct, typename=ros("vision_msgs", "Pose2D")):
+    position: Point2D = field(default_factory=Point2D)
+    theta: float64 = 0.0
+
+
+@final
+@dataclass
+class BoundingBox2D(IdlStruct, typename=ros("vision_msgs", "BoundingBox2D")):
+    center: Pose2D = field(default_factory=Pose2D)
+    size_x: float64 = 0.0
+    size_y: float64 = 0.0
+
+
+@final
+@dataclass
+class Detection2D(IdlStruct, typename=ros("vision_msgs", "Detection2D")):
+    header: Header = field(default_factory=Header)
+    results: sequence[ObjectHypothesisWithPose] = field(default_factory=list)
+    bbox: BoundingBox2D = field(default_factory=BoundingBox2D)
+    id: str = ""
+
+
+@final
+@dataclass
+class Detection2DArray(IdlStruct, typename=ros("vision_msgs", "Detection2DArray")):
+    header: Header = field(default_factory=Header)
+    detections: sequence[Detection2D] = field(default_factory=list)
+
+
+@final
+@dataclass
+class Image(IdlStruct, typename=ros("sensor_msgs", "Image")):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    encoding: str = ""
+    is_bigendian: uint8 = 0
+    step: uint32 = 0
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@final
+@dataclass
+class RoiEncoding(IdlStruct, typename=ros("kpe_msgs", "RoiEncoding")):
+    id: str = ""
+    x_min: float64 = 0.0
+    y_min: float64 = 0.0
+    x_max: float64 = 0.0
+    y_max: float64 = 0.0
+    clipped: bool = False
+    angles: sequence[float32] = field(default_factory=list)
+    sparse: sequence[float32] = field(default_factory=list)
+    dense_channels: uint32 = 0
+    dense_height: uint32 = 0
+    dense_width: uint32 = 0
+    dense: sequence[float32] = field(default_factory=list)
+    crop: Image = field(default_factory=Image)
+
+
+@final
+@dataclass
+class RoiEncodingArray(IdlStruct, typename=ros("kpe_msgs", "RoiEncodingArray")):
+    header: Header = field(default_factory=Header)
+    image_width: uint32 = 0
+    image_height: uint32 = 0
+    fx: float64 = 0.0
+    fy: float64 = 0.0
+    cx: float64 = 0.0
+    cy: float64 = 0.0
+    distortion_model: str = ""
+    encoding: str = ""
+    dense_layout: str = ""
+    num_frequencies: uint8 = 0
+    rois: sequence[RoiEncoding] = field(default_factory=list)
+
+
+@final
+@dataclass
+class KeyValue(IdlStruct, typename=ros("diagnostic_msgs", "KeyValue")):
+    key: str = ""
+    value: str = ""
+
+
+@final
+@dataclass
+class DiagnosticStatus(IdlStruct, typename=ros("diagnostic_msgs", "DiagnosticStatus")):
+    level: uint8 = 0
+    name: str = ""
+    message: str = ""
+    hardware_id: str = ""
+    values: sequence[KeyValue] = field(default_factory=list)
+
+
+@final
+@dataclass
+class DiagnosticArray(IdlStruct, typename=ros("diagnostic_msgs", "DiagnosticArray")):
+    header: Header = field(default_factory=Header)
+    status: sequence[DiagnosticStatus] = field(default_factory=list)
+
+
+# rcl_interfaces services (parameter get/set/list).
+@final
+@dataclass
+class ParameterValue(IdlStruct, typename=ros("rcl_interfaces", "ParameterValue")):
+    type: uint8 = 0
+    bool_value: bool = False
+    integer_value: int64 = 0
+    double_value: float64 = 0.0
+    string_value: str = ""
+    byte_array_value: sequence[uint8] = field(default_factory=list)
+    bool_array_value: sequence[bool] = field(default_factory=list)
+    integer_array_value: sequence[int64] = field(default_factory=list)
+    double_array_value: sequence[float64] = field(default_factory=list)
+    string_array_value: sequence[str] = field(default_factory=list)
+
+
+@final
+@dataclass
+class Parameter(IdlStruct, typename=ros("rcl_interfaces", "Parameter")):
+    name: str = ""
+    value: ParameterValue = field(default_factory=ParameterValue)
+
+
+@final
+@dataclass
+class SetParametersResult(IdlStruct, typename=ros("rcl_interfaces", "SetParametersResult")):
+    successful: bool = False
+    reason: str = ""
+
+
+@final
+@dataclass
+class GetParametersRequest(IdlStruct, typename=ros("rcl_interfaces", "GetParameters_Request", "srv")):
+    names: sequence[str] = field(default_factory=list)
+
+
+@final
+@dataclass
+class GetParametersResponse(IdlStruct, typename=ros("rcl_interfaces", "GetParameters_Response", "srv")):
+    values: sequence[ParameterValue] = field(default_factory=list)
+
+
+@final
+@dataclass
+class SetParametersRequest(IdlStruct, typename=ros("rcl_interfaces", "SetParameters_Request", "srv")):
+    parameters: sequence[Parameter] = field(default_factory=list)
+
+
+@final
+@dataclass
+class SetParametersResponse(IdlStruct, typename=ros("rcl_interfaces", "SetParameters_Response", "srv")):
+    results: sequence[SetParametersResult] = field(default_factory=list)
+
+
+@final
+@dataclass
+class ListParametersResult(IdlStruct, typename=ros("rcl_interfaces", "ListParametersResult")):
+    names: sequence[str] = field(default_factory=list)
+    prefixes: sequence[str] = field(default_factory=list)
+
+
+@final
+@dataclass
+class ListParametersRequest(IdlStruct, typename=ros("rcl_interfaces", "ListParameters_Request", "srv")):
+    prefixes: sequence[str] = field(default_factory=list)
+    depth: uint64 = 0
+
+
+@final
+@dataclass
+class ListParametersResponse(IdlStruct, typename=ros("rcl_interfaces", "ListParameters_Response", "srv")):
+    result: ListParametersResult = field(default_factory=ListParametersResult)
