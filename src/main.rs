@@ -89,6 +89,17 @@ enum Command {
     Inspect { file: PathBuf },
     /// Run the ROS 2 node.
     Run,
+    /// Record topics from the ROS 2 graph into an MCAP file (rosbag2-compatible).
+    Record {
+        #[arg(long)]
+        out: PathBuf,
+        /// Topics to record (default: the three inputs and the output).
+        #[arg(long, num_args = 1..)]
+        topics: Vec<String>,
+        /// Stop after this many seconds (default: at SIGINT/SIGTERM).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
     /// Measure encoder throughput against memcpy.
     Bench {
         /// Print JSON instead of a table.
@@ -195,6 +206,37 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
         }
         Some(Command::Demo { out }) => commands::demo::run(out),
         Some(Command::Inspect { file }) => commands::inspect::run(file),
+        Some(Command::Record {
+            out,
+            topics,
+            duration,
+        }) => {
+            let p = params()?;
+            if duration.is_some_and(|d| !(d.is_finite() && d > 0.0 && d < 1e9)) {
+                return Err(Failure::Usage(anyhow::anyhow!(
+                    "--duration must be a positive number of seconds"
+                )));
+            }
+            let opts = kpe_node::io::ros2::record::RecordOptions {
+                topics: topics.clone(),
+                duration: duration.map(std::time::Duration::from_secs_f64),
+            };
+            let s = kpe_node::io::ros2::record::record(out, &p, &ros, &opts)
+                .map_err(|e| Failure::Runtime(e.into()))?;
+            let per: Vec<String> = s
+                .per_topic
+                .iter()
+                .map(|(t, n)| format!("{t} {n}"))
+                .collect();
+            println!(
+                "recorded {} messages to {} ({}); {} undecodable",
+                s.messages,
+                out.display(),
+                per.join(", "),
+                s.undecodable
+            );
+            Ok(())
+        }
         Some(Command::Run) | None => {
             let p = params()?;
             kpe_node::io::ros2::run(p, &ros).map_err(|e| Failure::Runtime(e.into()))

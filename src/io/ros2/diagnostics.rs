@@ -12,6 +12,15 @@ use crate::pipeline::Counters;
 /// Inputs silent for this long make the input status WARN (ERROR after 4x).
 pub const STALE_AFTER: Duration = Duration::from_secs(3);
 
+/// The node's totals at a report.
+#[derive(Debug, Clone, Copy)]
+pub struct Snapshot<'a> {
+    pub counters: &'a Counters,
+    pub shm: Option<&'a ShmCounters>,
+    pub ros2_published: u64,
+    pub last_problem: Option<&'a str>,
+}
+
 /// What the node saw since the last report, and the totals.
 #[derive(Debug, Default)]
 pub struct DiagnosticsState {
@@ -62,11 +71,10 @@ impl DiagnosticsState {
         node: &str,
         header: Header,
         period: Duration,
-        c: &Counters,
-        shm: Option<&ShmCounters>,
-        ros2_published: u64,
-        last_problem: Option<&str>,
+        now: &Snapshot<'_>,
     ) -> DiagnosticArray {
+        let (c, shm, ros2_published, last_problem) =
+            (now.counters, now.shm, now.ros2_published, now.last_problem);
         let secs = period.as_secs_f64().max(1e-3);
         let rate =
             |now: u64, before: u64| format!("{:.2}", now.saturating_sub(before) as f64 / secs);
@@ -198,6 +206,15 @@ impl DiagnosticsState {
 mod tests {
     use super::*;
 
+    fn snap<'a>(c: &'a Counters, published: u64, problem: Option<&'a str>) -> Snapshot<'a> {
+        Snapshot {
+            counters: c,
+            shm: None,
+            ros2_published: published,
+            last_problem: problem,
+        }
+    }
+
     #[test]
     fn levels_follow_inputs_and_calibrations() {
         let mut d = DiagnosticsState::default();
@@ -206,10 +223,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &c,
-            None,
-            0,
-            None,
+            &snap(&c, 0, None),
         );
         assert_eq!(r.status[0].name, "kpe_encoder: inputs");
         assert_eq!(r.status[0].level, DiagnosticStatus::WARN);
@@ -225,10 +239,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &c,
-            None,
-            28,
-            Some("K is zero"),
+            &snap(&c, 28, Some("K is zero")),
         );
         assert_eq!(r.status[0].level, DiagnosticStatus::OK);
         assert_eq!(r.status[1].level, DiagnosticStatus::ERROR);
@@ -253,10 +264,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &c,
-            None,
-            28,
-            None,
+            &snap(&c, 28, None),
         );
         assert_eq!(r.status[0].level, DiagnosticStatus::ERROR);
         assert_eq!(r.status[1].level, DiagnosticStatus::OK);

@@ -4,6 +4,7 @@ pub mod diagnostics;
 pub mod graph;
 pub mod node;
 mod raw_cdr;
+pub mod record;
 pub mod ros_params;
 
 pub use graph::{GraphError, RosGraph};

@@ -10,7 +10,7 @@ use futures::StreamExt;
 use ros2_client::{NodeOptions, Publisher, Subscription, ros2::LogLevel as RosLogLevel, rosout};
 use thiserror::Error;
 
-use super::diagnostics::DiagnosticsState;
+use super::diagnostics::{DiagnosticsState, Snapshot};
 use super::graph::{GraphError, RELIABLE_10, RosGraph, input_qos, topic_name, type_name};
 use super::raw_cdr::RawCdr;
 use super::ros_params;
@@ -283,10 +283,12 @@ async fn run_async(params: Parameters, ros: &RosArgs) -> Result<(), NodeError> {
                     NODE_NAME,
                     Header { stamp: now_stamp(), frame_id: String::new() },
                     last_report.elapsed(),
-                    pipeline.counters(),
-                    out.shm.as_ref().map(|s| &s.counters),
-                    out.published,
-                    pipeline.last_problem.as_deref(),
+                    &Snapshot {
+                        counters: pipeline.counters(),
+                        shm: out.shm.as_ref().map(|s| &s.counters),
+                        ros2_published: out.published,
+                        last_problem: pipeline.last_problem.as_deref(),
+                    },
                 );
                 last_report = Instant::now();
                 let _ = diag_pub.publish(report);

@@ -1,0 +1,86 @@
+//! The ROS 2 node against a Cyclone DDS peer (Python `cyclonedds`, types declared as IDL
+//! dataclasses with rmw's DDS type names), every test inside a private network namespace
+//! with loopback alone (`tests/scripts/netns.sh`), so nothing leaves the machine.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn script(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scripts")
+        .join(name)
+}
+
+/// Runs a test script inside the namespace: `(success, stdout + stderr)`.
+fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
+    let out = Command::new("bash")
+        .arg(script("netns.sh"))
+        .arg("bash")
+        .arg(script(name))
+        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
+        .env("PY", common::python())
+        .envs(env.iter().copied())
+        .output()
+        .expect("run the namespace script");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+#[test]
+fn node_serves_a_cyclone_peer_parameters_encodings_and_diagnostics() {
+    let (ok, out) = in_netns("node_interop.sh", &[]);
+    assert!(ok, "{out}");
+    assert!(out.contains("ok 40 frames"), "{out}");
+    assert!(
+        out.contains("kpe_node: 40 frames in, 40 encoded, 40 published"),
+        "{out}"
+    );
+}
+
+/// `(frames in, encoded, published)` from the node's last line.
+fn node_counts(out: &str) -> (u64, u64, u64) {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("kpe_node: ") && l.contains("frames in"))
+        .expect("node summary line");
+    let n: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    (n[0], n[1], n[2])
+}
+
+#[test]
+fn sigint_mid_stream_loses_no_received_frame_and_record_keeps_every_message() {
+    let dir = common::temp_dir("ros2_record");
+    let file = dir.join("rec.mcap");
+    let path = file.to_str().expect("utf8");
+    let (ok, out) = in_netns("record_sigint.sh", &[("OUT", path)]);
+    assert!(ok, "{out}");
+    let (rx, encoded, published) = node_counts(&out);
+    assert!(rx > 0 && rx < 150, "SIGINT came mid-stream: {out}");
+    assert_eq!((encoded, published), (rx, rx), "{out}");
+
+    // Read back by rosbags and mcap-ros2-support (which must agree).
+    let json = common::run_peer("check_record.py", &[path]);
+    let v: serde_json::Value = serde_json::from_str(json.trim()).expect("json");
+    let count = |t: &str| v["counts"][t].as_u64().unwrap_or(0);
+    assert_eq!(count("/camera/camera_info"), 150, "{json}");
+    assert_eq!(count("/detections"), 150, "{json}");
+    assert_eq!(count("/kpe/encodings"), published, "{json}");
+    assert_eq!(
+        v["distinct_stamps"]["/kpe/encodings"].as_u64(),
+        Some(published)
+    );
+
+    // And by kpe_node itself.
+    let (code, stdout, err) = common::kpe(&["inspect", path]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("/kpe/encodings"), "{stdout}");
+}

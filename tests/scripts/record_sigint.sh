@@ -1,0 +1,28 @@
+#!/bin/bash
+# Cyclone publishes; kpe_node run encodes; kpe_node record writes everything. The node gets
+# SIGINT mid-stream: every frame it received must still be encoded and published, and the
+# recording (read back by rosbags) must hold each message the peer sent and each encoding.
+# Env: KPE, PY, OUT (the .mcap to write). Run inside netns.sh.
+set -u
+peers="$(dirname "$0")/../peers"
+log=$(mktemp -d)
+"$KPE" record --out "$OUT" --ros-args -p qos.input:=reliable >"$log/rec.out" 2>"$log/rec.err" &
+rec=$!
+"$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
+node=$!
+sleep 1
+timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
+peer=$!
+sleep 2.5
+kill -INT $node
+wait $node
+nrc=$?
+wait $peer
+prc=$?
+sleep 1
+kill -INT $rec
+wait $rec
+rrc=$?
+cat "$log/node.err" "$log/rec.out" "$log/rec.err" "$log/peer.out"
+echo "node=$nrc peer=$prc record=$rrc"
+[ $nrc -eq 0 ] && [ $prc -eq 0 ] && [ $rrc -eq 0 ]
