@@ -89,6 +89,14 @@ enum Command {
     Inspect { file: PathBuf },
     /// Run the ROS 2 node.
     Run,
+    /// Latency-benchmark baseline: republish detections from one topic to another.
+    #[command(hide = true)]
+    Relay {
+        #[arg(long, default_value = "/detections")]
+        from: String,
+        #[arg(long, default_value = "/relay/detections")]
+        to: String,
+    },
     /// Record topics from the ROS 2 graph into an MCAP file (rosbag2-compatible).
     Record {
         #[arg(long)]
@@ -236,6 +244,9 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 s.undecodable
             );
             Ok(())
+        }
+        Some(Command::Relay { from, to }) => {
+            kpe_node::io::ros2::relay::run(from, to, &ros).map_err(|e| Failure::Runtime(e.into()))
         }
         Some(Command::Run) | None => {
             let p = params()?;

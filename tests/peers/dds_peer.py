@@ -65,7 +65,7 @@ def detections(stamp, i, n=20):
 
 
 def stamp_of(i):
-    t = 1_750_000_000 * 10**9 + i * 33_333_333
+    t = i * 33_333_333 if i > 10**9 else 1_750_000_000 * 10**9 + i * 33_333_333
     return T.Time(sec=t // 10**9, nanosec=t % 10**9)
 
 
@@ -205,19 +205,30 @@ def publish(n, rate):
 
 
 def latency(n, topic):
+    from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+
     p = Peer()
-    typ = T.RoiEncodingArray if topic == "/kpe/encodings" else T.Detection2DArray
-    r = p.reader("rt" + topic, typ, RELIABLE)
+    # Both the node and the relay answer with a RoiEncodingArray of the same size, so this
+    # process's own decoding costs the same on both paths.
+    r = p.reader("rt" + topic, T.RoiEncodingArray, RELIABLE)
     p.wait_matched(r)
-    p.info_w.write(camera_info(stamp_of(0)))
+
+    def now():  # stamps from the clock: never older than an earlier run's
+        t = time.time_ns()
+        return T.Time(sec=t // 10**9, nanosec=t % 10**9)
+
+    p.info_w.write(camera_info(now()))
     time.sleep(0.5)
+    ws = WaitSet(p.dp)
+    ws.attach(ReadCondition(r, SampleState.Any | ViewState.Any | InstanceState.Any))
     times = []
     for i in range(n + 20):
-        msg = detections(stamp_of(i + 1), i)
+        msg = detections(now(), i)
         t0 = time.perf_counter()
         p.det_w.write(msg)
         while not r.take(N=1):
-            pass
+            if ws.wait(duration(seconds=5)) == 0:
+                sys.exit(f"no reply on {topic}")
         dt = time.perf_counter() - t0
         if i >= 20:
             times.append(dt * 1e6)

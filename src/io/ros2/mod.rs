@@ -5,6 +5,7 @@ pub mod graph;
 pub mod node;
 mod raw_cdr;
 pub mod record;
+pub mod relay;
 pub mod ros_params;
 
 pub use graph::{GraphError, RosGraph};
