@@ -61,6 +61,9 @@ enum Command {
         /// Write only the encodings, not the input messages.
         #[arg(long)]
         no_passthrough: bool,
+        /// With --publish ros2|both: publish the input messages too, as `ros2 bag play` does.
+        #[arg(long)]
+        publish_inputs: bool,
     },
     /// Write a synthetic log: a camera, moving boxes, optional images.
     Synth {
@@ -165,11 +168,12 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             fast: _,
             delay,
             no_passthrough,
+            publish_inputs,
         }) => {
             let p = params()?;
-            if matches!(publish, Publish::Ros2 | Publish::Both) {
+            if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
                 return Err(Failure::Usage(anyhow::anyhow!(
-                    "--publish ros2 and both are not available in this version of kpe_node; use iceoryx2 or none"
+                    "--publish-inputs needs --publish ros2 or both"
                 )));
             }
             if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
@@ -188,6 +192,8 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 passthrough: !no_passthrough,
                 progress: true,
                 iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
+                ros2: matches!(publish, Publish::Ros2 | Publish::Both),
+                publish_inputs: *publish_inputs,
             };
             commands::replay::run(input, out, &p, &ros, &opts)
         }

@@ -84,3 +84,21 @@ fn sigint_mid_stream_loses_no_received_frame_and_record_keeps_every_message() {
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("/kpe/encodings"), "{stdout}");
 }
+
+#[test]
+fn replay_publishes_encodings_and_inputs_over_ros2() {
+    let dir = common::temp_dir("ros2_replay");
+    let (ok, out) = in_netns("replay_ros2.sh", &[("DIR", dir.to_str().expect("utf8"))]);
+    assert!(ok, "{out}");
+    assert!(
+        out.contains("received 30 encodings, 30 detections"),
+        "{out}"
+    );
+    assert!(
+        out.contains(
+            "ros2: 30 encodings published, 60 input messages republished, 0 not republished"
+        ),
+        "{out}"
+    );
+    assert!(out.contains("iceoryx2: 30 frames sent"), "{out}");
+}

@@ -218,6 +218,8 @@ pub fn run_replay(json: bool) -> CmdResult {
         delay: Duration::ZERO,
         passthrough: false,
         iceoryx2: false,
+        ros2: false,
+        publish_inputs: false,
         progress: false,
     };
 

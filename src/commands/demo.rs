@@ -36,6 +36,8 @@ pub fn run(dir: &Path) -> CmdResult {
         delay: std::time::Duration::ZERO,
         passthrough: true,
         iceoryx2: false,
+        ros2: false,
+        publish_inputs: false,
         progress: true,
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;

@@ -14,6 +14,7 @@ use crate::config::{Parameters, RosArgs, load_calibration};
 use crate::io::emit::emit_ready;
 use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
 use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
+use crate::io::ros2::replay_publisher::{Ros2ReplayCounters, Ros2ReplayPublisher};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
@@ -30,6 +31,10 @@ pub struct ReplayOptions {
     pub progress: bool,
     /// Also publish every frame to shared memory (`--publish iceoryx2|both`).
     pub iceoryx2: bool,
+    /// Also publish every frame over ROS 2 (`--publish ros2|both`).
+    pub ros2: bool,
+    /// With `ros2`: republish the input messages too (`--publish-inputs`).
+    pub publish_inputs: bool,
 }
 
 /// The closing numbers of a replay.
@@ -43,6 +48,8 @@ pub struct ReplaySummary {
     pub last_problem: Option<String>,
     /// Shared-memory counters, when frames were published there.
     pub iceoryx2: Option<ShmCounters>,
+    /// ROS 2 counters, when frames were published there.
+    pub ros2: Option<Ros2ReplayCounters>,
 }
 
 impl ReplaySummary {
@@ -109,6 +116,12 @@ impl ReplaySummary {
         }
         if let Some(s) = &self.stopped_early {
             println!("input ended early: {s}");
+        }
+        if let Some(c) = &self.ros2 {
+            println!(
+                "ros2: {} encodings published, {} input messages republished, {} not republished",
+                c.encodings_published, c.inputs_published, c.inputs_skipped
+            );
         }
         if let Some(c) = &self.iceoryx2 {
             println!(
@@ -186,10 +199,14 @@ fn emit(
     buf: &mut Vec<u8>,
     mut writer: Option<&mut Ros2McapWriter>,
     channel: Option<u16>,
+    mut ros2: Option<&mut Ros2ReplayPublisher>,
 ) -> Result<(), Failure> {
     emit_ready(pipeline, shm, buf, |frame, cdr| {
         if let (Some(w), Some(id)) = (writer.as_deref_mut(), channel) {
             w.write(id, frame.log_time, frame.log_time, cdr)?;
+        }
+        if let Some(r) = ros2.as_deref_mut() {
+            r.publish_output(cdr);
         }
         Ok::<(), Failure>(())
     })?;
@@ -216,6 +233,20 @@ pub fn replay_log(
     } else {
         None
     };
+    let mut ros2 = if opts.ros2 {
+        Some(Ros2ReplayPublisher::new(ros, &topics.output).map_err(anyhow::Error::from)?)
+    } else {
+        None
+    };
+    if opts.publish_inputs
+        && let Some(r) = ros2.as_mut()
+    {
+        for (_, bytes) in &log.files {
+            if let Ok(Some(summary)) = mcap::Summary::read(bytes) {
+                summary.channels.values().for_each(|ch| r.declare_input(ch));
+            }
+        }
+    }
     let mut writer = match out {
         Some(p) => Some(Ros2McapWriter::create(p)?),
         None => None,
@@ -281,6 +312,11 @@ pub fn replay_log(
             };
             w.write_with_sequence(id, m.sequence, m.log_time, m.publish_time, &m.data)?;
         }
+        if opts.publish_inputs
+            && let Some(r) = ros2.as_mut()
+        {
+            r.publish_input(ch, &m.data);
+        }
         if ch.topic == topics.camera_info {
             pipeline.push_camera_info_cdr(&m.data);
         } else if ch.topic == topics.detections {
@@ -294,6 +330,7 @@ pub fn replay_log(
             &mut buf,
             writer.as_mut(),
             out_channel,
+            ros2.as_mut(),
         )?;
         consumed += m.data.len() as u64;
         if consumed > 1 << 20 {
@@ -309,6 +346,7 @@ pub fn replay_log(
         &mut buf,
         writer.as_mut(),
         out_channel,
+        ros2.as_mut(),
     )?;
     progress.finish_and_clear();
     if let Some(w) = writer {
@@ -327,6 +365,7 @@ pub fn replay_log(
             .and_then(|s| s.last_problem.clone())
             .or_else(|| pipeline.last_problem.clone()),
         iceoryx2: shm.map(|s| s.counters.clone()),
+        ros2: ros2.map(|r| r.counters.clone()),
     })
 }
 

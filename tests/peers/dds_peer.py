@@ -6,6 +6,7 @@ usage:
                                then the diagnostics
   dds_peer.py publish N RATE   publish N frames (camera info + detections) at RATE Hz, print "sent N"
   dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
+  dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
 """
 
 import math
@@ -106,13 +107,18 @@ class Peer:
         sys.exit(f"no reply from {service}")
 
 
+def valid(samples):
+    """Data samples only: a writer that leaves sends invalid (state-only) samples."""
+    return [m for m in samples if hasattr(m, "header")]
+
+
 def pv_int(v):
     return T.ParameterValue(type=2, integer_value=v)
 
 
 def check_frames(enc_r, infos, dets, n, L):
     got = {}
-    wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in enc_r.take(N=1000)}) or len(got) >= n), 60)
+    wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in valid(enc_r.take(N=1000))}) or len(got) >= n), 60)
     checked = 0
     for key, det in dets.items():
         m = got[key]
@@ -173,7 +179,7 @@ def check(n):
 
     # Diagnostics: the three tasks, and the counts of what was just sent.
     def encoded_count():
-        for a in diag_r.take(N=100):
+        for a in valid(diag_r.take(N=100)):
             for s in a.status:
                 if s.name == f"{NODE}: encoding":
                     v = {kv.key: kv.value for kv in s.values}
@@ -237,12 +243,30 @@ def latency(n, topic):
     print(f"{topic} p50 {times[len(times) // 2]:.1f} p99 {times[int(len(times) * 0.99)]:.1f}", flush=True)
 
 
+def listen(n_enc, n_det, timeout):
+    p = Peer()
+    enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
+    det_r = p.reader("rt/detections", T.Detection2DArray)
+    enc, det = [], []
+    end = time.monotonic() + timeout
+    while (len(enc) < n_enc or len(det) < n_det) and time.monotonic() < end:
+        enc += valid(enc_r.take(N=100))
+        det += valid(det_r.take(N=100))
+        time.sleep(0.01)
+    stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc}
+    assert len(stamps) == len(enc), "an encoding twice"
+    assert all(len(m.rois) > 0 and m.num_frequencies == 4 for m in enc)
+    print(f"received {len(enc)} encodings, {len(det)} detections", flush=True)
+
+
 if __name__ == "__main__":
     mode = sys.argv[1]
     if mode == "check":
         check(int(sys.argv[2]))
     elif mode == "publish":
         publish(int(sys.argv[2]), float(sys.argv[3]))
+    elif mode == "listen":
+        listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]))
     elif mode == "latency":
         latency(int(sys.argv[2]), sys.argv[3])
     else:

@@ -6,6 +6,7 @@ pub mod node;
 mod raw_cdr;
 pub mod record;
 pub mod relay;
+pub mod replay_publisher;
 pub mod ros_params;
 
 pub use graph::{GraphError, RosGraph};
