@@ -6,6 +6,7 @@
 pub mod commands;
 pub mod config;
 pub mod encoding;
+pub mod fuzzing;
 pub mod geometry;
 pub mod io;
 pub mod msgs;

@@ -123,6 +123,9 @@ enum Command {
         /// raw iceoryx2 of the same payload sizes.
         #[arg(long)]
         shm: bool,
+        /// Soak: this many synthetic frames through the pipeline, resident memory sampled.
+        #[arg(long, value_name = "FRAMES", conflicts_with_all = ["replay", "shm"])]
+        soak: Option<u32>,
     },
 }
 
@@ -155,7 +158,14 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 .map_err(|e| Failure::Usage(anyhow::anyhow!(e)))?;
             commands::encode::run(camera_info, &boxes, &p)
         }
-        Some(Command::Bench { json, replay, shm }) => match (replay, shm) {
+        Some(Command::Bench {
+            json,
+            soak: Some(frames),
+            ..
+        }) => commands::soak::run(*frames, *json),
+        Some(Command::Bench {
+            json, replay, shm, ..
+        }) => match (replay, shm) {
             (true, _) => commands::bench::run_replay(*json),
             (_, true) => commands::bench_shm::run(*json),
             _ => commands::bench::run(*json),

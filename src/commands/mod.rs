@@ -6,6 +6,7 @@ pub mod demo;
 pub mod encode;
 pub mod inspect;
 pub mod replay;
+pub mod soak;
 pub mod synth;
 
 /// How a command failed, which decides the exit code (SPEC §5).

@@ -1,0 +1,131 @@
+//! Entry points of the fuzz targets (`fuzz/`), kept in the library so that
+//! `tests/fuzz_corpora.rs` replays every saved corpus and crash input through exactly the
+//! code cargo fuzz ran, on stable Rust, in every CI run. Each takes arbitrary bytes and must
+//! return without panicking; what it returns is not the point.
+
+use std::time::Duration;
+
+use crate::commands::replay::{ReplayOptions, replay_log};
+use crate::config::{Parameters, RosArgs, parse_calibration, parse_params_file, split_ros_args};
+use crate::encoding::encode_sparse;
+use crate::geometry::{CameraModel, LensMode, PixelBox};
+use crate::io::mcap::InputLog;
+use crate::msgs;
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::kpe_msgs::RoiEncodingArray;
+use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::vision_msgs::Detection2DArray;
+use crate::pipeline::Pipeline;
+
+/// Every input type's CDR decoder, then the bytes as each input of a pipeline with crops on.
+pub fn cdr_inputs(data: &[u8]) {
+    let _ = msgs::decode::<CameraInfo>(data);
+    let _ = msgs::decode::<Detection2DArray>(data);
+    let _ = msgs::decode::<Image>(data);
+    let _ = msgs::decode::<RoiEncodingArray>(data);
+    let _ = msgs::decode::<DiagnosticArray>(data);
+    let params = Parameters {
+        crops_enabled: true,
+        crops_height: 8,
+        crops_width: 8,
+        ..Parameters::default()
+    };
+    let mut p = Pipeline::new(&params);
+    // A valid camera first, so the detections (if they decode) reach the encoders.
+    p.push_camera_info(fuzz_camera());
+    p.push_camera_info_cdr(data);
+    p.push_image_cdr(data);
+    p.push_detections_cdr(data, 1);
+    p.finish();
+    while p.next_frame().is_some() {}
+}
+
+fn fuzz_camera() -> CameraInfo {
+    CameraInfo {
+        width: 640,
+        height: 480,
+        distortion_model: "plumb_bob".into(),
+        d: vec![-0.2, 0.05, 0.001, -0.001, 0.0],
+        k: [500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0],
+        p: [
+            500.0, 0.0, 320.0, 0.0, 0.0, 500.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
+        ..CameraInfo::default()
+    }
+}
+
+/// An MCAP input (as `replay` reads it) through the pipeline, no output file.
+pub fn mcap_input(data: &[u8]) {
+    let log = InputLog {
+        files: vec![("fuzz.mcap".into(), data.to_vec())],
+    };
+    let params = Parameters {
+        crops_enabled: true,
+        crops_height: 4,
+        crops_width: 4,
+        ..Parameters::default()
+    };
+    let opts = ReplayOptions {
+        rate: None,
+        delay: Duration::ZERO,
+        passthrough: false,
+        progress: false,
+        iceoryx2: false,
+        ros2: false,
+        publish_inputs: false,
+    };
+    let _ = replay_log(&log, None, &params, &RosArgs::default(), &opts);
+}
+
+/// A ROS 2 parameter file, for the default node name and for a namespaced one.
+pub fn params_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    for (node, ns) in [("kpe_encoder", ""), ("kpe_encoder", "/cam")] {
+        let mut p = Parameters::default();
+        if parse_params_file(text, "fuzz.yaml", node, ns, &mut p).is_ok() {
+            let _ = p.validate();
+        }
+    }
+}
+
+/// A command line: NUL-separated arguments through `--ros-args` parsing and parameter setting.
+pub fn ros_args(data: &[u8]) {
+    let argv: Vec<String> = data
+        .split(|b| *b == 0)
+        .map(|a| String::from_utf8_lossy(a).into_owned())
+        .collect();
+    if let Ok((_, ros)) = split_ros_args(&argv) {
+        let mut p = Parameters::default();
+        for (name, value) in &ros.params {
+            let _ = p.set_from_str(name, value);
+        }
+        let _ = p.validate();
+        for (from, _) in &ros.remaps {
+            let _ = ros.remap(from);
+        }
+    }
+}
+
+/// A calibration YAML, and when it parses, a camera model and one encoded box.
+pub fn calibration(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(info) = parse_calibration(text, "fuzz.yaml") else {
+        return;
+    };
+    for lens in [LensMode::Auto, LensMode::Pinhole] {
+        if let Ok(model) = CameraModel::new(&info, lens, false) {
+            let (w, h) = (f64::from(model.width()), f64::from(model.height()));
+            let b = PixelBox::from_corners(w * 0.1, h * 0.1, w * 0.6, h * 0.7);
+            if let Ok(valid) = b.validated(model.width(), model.height(), true) {
+                let params = crate::encoding::EncodingParams::default();
+                let mut angles = [0.0f32; 10];
+                let mut sparse = vec![0.0f32; params.sparse_len()];
+                let _ = encode_sparse(&model, &valid, &params, &mut angles, &mut sparse);
+            }
+        }
+    }
+}
