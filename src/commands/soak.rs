@@ -67,7 +67,7 @@ pub fn soak(frames: u32) -> anyhow::Result<SoakReport> {
             std::hint::black_box(&out);
         }
         done += 1;
-        if done % step == 0 {
+        if done.is_multiple_of(step) {
             let kib = status_kib("VmRSS:");
             if rss.is_empty() {
                 warm = kib;
