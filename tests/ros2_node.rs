@@ -102,3 +102,54 @@ fn replay_publishes_encodings_and_inputs_over_ros2() {
     );
     assert!(out.contains("iceoryx2: 30 frames sent"), "{out}");
 }
+
+#[test]
+fn a_peer_that_leaves_and_returns_is_served_again() {
+    let (ok, out) = in_netns("faults_dds.sh", &[]);
+    assert!(ok, "{out}");
+    assert!(
+        out.contains("first peer left") && out.contains("second peer left"),
+        "{out}"
+    );
+    assert!(
+        out.contains("received 80 encodings, 80 detections"),
+        "{out}"
+    );
+    assert!(
+        out.contains("kpe_node: 80 frames in, 80 encoded, 80 published"),
+        "{out}"
+    );
+}
+
+#[test]
+fn record_killed_with_sigkill_leaves_a_recoverable_file() {
+    let dir = common::temp_dir("ros2_kill");
+    let file = dir.join("killed.mcap");
+    let path = file.to_str().expect("utf8");
+    let (ok, out) = in_netns("record_kill.sh", &[("OUT", path)]);
+    assert!(ok, "{out}");
+    assert!(out.contains("record exit 137"), "killed by SIGKILL: {out}");
+    let (code, stdout, err) = common::kpe(&["inspect", path]);
+    assert_eq!(code, 0, "{err}");
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("recovered"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let n: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    assert!(
+        n[0] > 0 && n[1] > 0,
+        "messages and chunks recovered: {stdout}"
+    );
+    // replay reads what was recovered and writes a finalised file.
+    let fixed = dir.join("fixed.mcap");
+    let (code, stdout, err) =
+        common::kpe(&["replay", path, "--out", fixed.to_str().expect("utf8")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("input ended early"), "{stdout}");
+    let (code, stdout, _) = common::kpe(&["inspect", fixed.to_str().expect("utf8")]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("/kpe/encodings"), "{stdout}");
+}

@@ -2,24 +2,69 @@
 
 use std::path::Path;
 
-use anyhow::Context;
-
 use super::CmdResult;
 use crate::io::mcap::InputLog;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::{RosMessage, decode};
 
+/// What a file without a usable summary still holds: a linear scan up to the first damage.
+fn recover(bytes: &[u8], why: &str) {
+    use mcap::read::{LinearReader, Options};
+    println!("  {why}");
+    let mut chunks = 0u64;
+    let mut damage = None;
+    match LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
+        Ok(records) => {
+            for r in records {
+                match r {
+                    Ok(mcap::records::Record::Chunk { .. }) => chunks += 1,
+                    Ok(_) => {}
+                    Err(e) => {
+                        damage = Some(e.to_string());
+                        break;
+                    }
+                }
+            }
+        }
+        Err(e) => damage = Some(e.to_string()),
+    }
+    let mut per_topic: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut messages = 0u64;
+    if let Ok(stream) = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+    {
+        for m in stream {
+            let Ok(m) = m else { break };
+            messages += 1;
+            *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        }
+    }
+    println!(
+        "  recovered {messages} messages in {chunks} complete chunks{}",
+        damage.map_or(String::new(), |d| format!("; the rest is lost ({d})"))
+    );
+    for (topic, n) in per_topic {
+        println!("  {topic:<28} {n:>8}");
+    }
+    println!("  `kpe_node replay` reads what was recovered (and writes a finalised file)");
+}
+
 pub fn run(path: &Path) -> CmdResult {
     let log = InputLog::open(path)?;
     for (file, bytes) in &log.files {
-        let summary = mcap::Summary::read(bytes)
-            .with_context(|| format!("{}: reading the summary", file.display()))?;
         println!("{}  ({} bytes)", file.display(), bytes.len());
-        let Some(summary) = summary else {
-            println!(
-                "  no summary section (file not finalised); run `kpe_node replay` to recover it"
-            );
-            continue;
+        let summary = match mcap::Summary::read(bytes) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                recover(bytes, "no summary section (file not finalised)");
+                continue;
+            }
+            Err(e) => {
+                recover(
+                    bytes,
+                    &format!("no readable summary ({e}): the file was cut short"),
+                );
+                continue;
+            }
         };
         let stats = summary.stats.as_ref();
         if let Some(s) = stats {

@@ -108,7 +108,10 @@ impl FrameAssembler {
             .pending
             .partition_point(|(d, _)| d.header.stamp.as_nanos() <= stamp);
         self.pending.insert(at, (det, log_time));
-        if self.pending.len() > self.queue_size {
+        // Full: the oldest frame stops waiting. `pop_ready` publishes it without crops if only
+        // its image is missing, else drops it (counted either way). If nobody pops, the queue
+        // still never holds more than twice its size.
+        if self.pending.len() > 2 * self.queue_size {
             self.pending.pop_front();
             c.queue_drops += 1;
         }
@@ -166,10 +169,20 @@ impl FrameAssembler {
             } else {
                 (None, false)
             };
+            // More waiting than the queue holds: the oldest stops waiting.
+            let overflowing = self.pending.len() > self.queue_size;
             let verdict = match (&info, self.need_image, image) {
+                (None, _, _) if overflowing => {
+                    c.queue_drops += 1;
+                    Verdict::Drop
+                }
                 (None, _, _) if info_hopeless || self.finished => {
                     c.skipped_no_camera_info += 1;
                     Verdict::Drop
+                }
+                (Some(_), true, None) if overflowing => {
+                    c.crops_no_image += 1;
+                    Verdict::Ready
                 }
                 (None, _, _) => Verdict::Wait,
                 // The image will not come: publish the encodings without crops.
@@ -273,19 +286,26 @@ mod tests {
         for s in 1..=3 {
             a.push_detections(det(s), s as u64, &mut c);
         }
-        assert_eq!(c.queue_drops, 1);
         let mut img = Image {
             header: hdr(2),
             ..Image::default()
         };
         img.header.stamp.nanosec = 50_000_000;
         a.push_image(img, &mut c);
+        // Three frames for a queue of two: the oldest stops waiting for its image and goes
+        // out without crops; nothing is lost.
+        let f = a.pop_ready(&mut c).expect("frame 1, without an image");
+        assert_eq!(
+            (f.log_time, f.image.is_none(), c.crops_no_image),
+            (1, true, 1)
+        );
+        assert_eq!(c.queue_drops, 0);
         let f = a.pop_ready(&mut c).expect("frame 2");
         assert_eq!(f.log_time, 2);
         assert!(f.image.is_some());
         a.finish();
         let f = a.pop_ready(&mut c).expect("frame 3, without an image");
         assert!(f.image.is_none());
-        assert_eq!(c.crops_no_image, 1);
+        assert_eq!(c.crops_no_image, 2);
     }
 }

@@ -4,7 +4,8 @@ node tests. Run only inside a private network namespace (see tests/ros2_node.rs)
 usage:
   dds_peer.py check N          parameters over the services, then N frames checked against f64,
                                then the diagnostics
-  dds_peer.py publish N RATE   publish N frames (camera info + detections) at RATE Hz, print "sent N"
+  dds_peer.py publish N RATE [--from I]   publish N frames (camera info + detections) at
+                               RATE Hz, stamps from frame I on; print "sent N"
   dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
 """
@@ -197,11 +198,11 @@ def check(n):
     print(f"ok {n} frames, {checked} ROIs against f64; parameters and diagnostics checked", flush=True)
 
 
-def publish(n, rate):
+def publish(n, rate, first=0):
     p = Peer()
     p.wait_matched()
     time.sleep(0.3)
-    for i in range(n):
+    for i in range(first, first + n):
         s = stamp_of(i)
         p.info_w.write(camera_info(s))
         p.det_w.write(detections(s, i))
@@ -264,7 +265,8 @@ if __name__ == "__main__":
     if mode == "check":
         check(int(sys.argv[2]))
     elif mode == "publish":
-        publish(int(sys.argv[2]), float(sys.argv[3]))
+        first = int(sys.argv[5]) if len(sys.argv) > 5 and sys.argv[4] == "--from" else 0
+        publish(int(sys.argv[2]), float(sys.argv[3]), first)
     elif mode == "listen":
         listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]))
     elif mode == "latency":

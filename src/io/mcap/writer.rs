@@ -34,6 +34,16 @@ pub struct Ros2McapWriter {
 
 impl Ros2McapWriter {
     pub fn create(path: &Path) -> Result<Self, WriterError> {
+        Self::create_with_chunk_size(path, None)
+    }
+
+    /// As [`Self::create`], with chunks of at most `chunk_size` uncompressed bytes (the mcap
+    /// crate's default when `None`). A recorder uses small chunks: a killed process loses
+    /// at most its last chunk.
+    pub fn create_with_chunk_size(
+        path: &Path,
+        chunk_size: Option<u64>,
+    ) -> Result<Self, WriterError> {
         let file = File::create(path).map_err(|source| WriterError::Create {
             path: path.display().to_string(),
             source,
@@ -44,6 +54,7 @@ impl Ros2McapWriter {
             .compression(Some(Compression::Zstd))
             // Single-threaded zstd: output independent of the machine's core count.
             .compression_threads(0)
+            .chunk_size(chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
             .create(BufWriter::new(file))?;
         Ok(Self {
             w,

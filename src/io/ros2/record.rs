@@ -126,7 +126,9 @@ async fn record_async(
     }
 
     let mut graph = RosGraph::new(ros, "kpe_record", NodeOptions::new())?;
-    let mut writer = Ros2McapWriter::create(out).map_err(|e| NodeError::Runtime(e.to_string()))?;
+    // 64 KiB chunks: if the recorder is killed, the file is readable up to the last one.
+    let mut writer = Ros2McapWriter::create_with_chunk_size(out, Some(64 * 1024))
+        .map_err(|e| NodeError::Runtime(e.to_string()))?;
     let in_reliable = params.qos_input == QosInput::Reliable;
     let mut channels = Vec::new();
     let mut subs = Subs::default();
