@@ -5,7 +5,6 @@
 
 use std::path::{Path, PathBuf};
 
-use mcap::read::Options;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -143,17 +142,7 @@ impl InputLog {
     ) -> Result<ReadOutcome, E> {
         let mut out = ReadOutcome::default();
         for (path, bytes) in &self.files {
-            let stream = match mcap::MessageStream::new_with_options(
-                bytes,
-                Options::IgnoreEndMagic.into(),
-            ) {
-                Ok(s) => s,
-                Err(e) => {
-                    out.stopped_early = Some(format!("{}: {e}", path.display()));
-                    break;
-                }
-            };
-            for m in stream {
+            for m in BoundedMessages::new(bytes) {
                 match m {
                     Ok(m) => {
                         out.messages += 1;
@@ -176,3 +165,61 @@ impl InputLog {
         Ok(out)
     }
 }
+
+/// The largest record accepted inside a file: the file's own size, or 256 MiB (SPEC's default
+/// `limits.max_frame_bytes`) for records that compressed well. A length field beyond it is
+/// an error, not an allocation: the mcap crate's `MessageStream` sets no such limit inside
+/// chunks (fuzzing found a 4 EiB request), so messages are read with its sans-I/O reader,
+/// which takes one.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
+/// The messages of one MCAP file in file order, every record length checked against
+/// [`MAX_RECORD_BYTES`] before anything is allocated; the end magic is not required, so a
+/// file cut short yields what precedes the damage, then one error.
+pub struct BoundedMessages<'a> {
+    reader: mcap::sans_io::MessageReader,
+    rest: &'a [u8],
+    done: bool,
+}
+
+impl<'a> BoundedMessages<'a> {
+    pub fn new(bytes: &'a [u8]) -> Self {
+        let options = mcap::sans_io::LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_record_length_limit(bytes.len().max(MAX_RECORD_BYTES));
+        Self {
+            reader: mcap::sans_io::MessageReader::new_with_options(options),
+            rest: bytes,
+            done: false,
+        }
+    }
+}
+
+impl Iterator for BoundedMessages<'_> {
+    type Item = Result<mcap::Message<'static>, mcap::McapError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        use mcap::sans_io::MessageReadEvent;
+        if self.done {
+            return None;
+        }
+        while let Some(event) = self.reader.next_event() {
+            match event {
+                Ok(MessageReadEvent::ReadRequest(need)) => {
+                    let n = need.min(self.rest.len());
+                    self.reader.insert(n).copy_from_slice(&self.rest[..n]);
+                    self.reader.notify_read(n);
+                    self.rest = &self.rest[n..];
+                }
+                Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+        self.done = true;
+        None
+    }
+}
+
