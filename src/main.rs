@@ -272,6 +272,12 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
 }
 
 fn main() -> ExitCode {
+    // Output into a closed pipe (`kpe_node inspect f.mcap | head`) ends the process quietly,
+    // as for any Unix tool, instead of a panic on the next print.
+    // SAFETY: restoring a signal's default disposition at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let argv: Vec<String> = std::env::args().skip(1).collect();
     match run(argv) {
         Ok(()) => ExitCode::SUCCESS,

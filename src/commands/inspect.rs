@@ -3,96 +3,109 @@
 use std::path::Path;
 
 use super::CmdResult;
-use crate::io::mcap::InputLog;
+use crate::io::mcap::{BoundedMessages, InputLog};
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::{RosMessage, decode};
 
-/// What a file without a usable summary still holds: a linear scan up to the first damage.
-fn recover(bytes: &[u8], why: &str) {
-    use mcap::read::{LinearReader, Options};
-    println!("  {why}");
-    let mut chunks = 0u64;
-    let mut damage = None;
-    match LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
-        Ok(records) => {
-            for r in records {
-                match r {
-                    Ok(mcap::records::Record::Chunk { .. }) => chunks += 1,
-                    Ok(_) => {}
-                    Err(e) => {
-                        damage = Some(e.to_string());
-                        break;
-                    }
+/// Top-level chunks that are complete, and the damage that stopped the scan, if any. Only
+/// opcodes are looked at: no record is parsed here.
+fn chunk_scan(bytes: &[u8]) -> (u64, Option<String>) {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let mut r = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_end_magic(false)
+            .with_emit_chunks(true)
+            .with_record_length_limit(bytes.len()),
+    );
+    let (mut rest, mut chunks) = (bytes, 0u64);
+    while let Some(ev) = r.next_event() {
+        match ev {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let n = need.min(rest.len());
+                r.insert(n).copy_from_slice(&rest[..n]);
+                r.notify_read(n);
+                rest = &rest[n..];
+            }
+            Ok(LinearReadEvent::Record { opcode, .. }) => {
+                if opcode == mcap::records::op::CHUNK {
+                    chunks += 1;
                 }
             }
-        }
-        Err(e) => damage = Some(e.to_string()),
-    }
-    let mut per_topic: std::collections::BTreeMap<String, u64> = Default::default();
-    let mut messages = 0u64;
-    if let Ok(stream) = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-    {
-        for m in stream {
-            let Ok(m) = m else { break };
-            messages += 1;
-            *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+            Err(e) => return (chunks, Some(e.to_string())),
         }
     }
-    println!(
-        "  recovered {messages} messages in {chunks} complete chunks{}",
-        damage.map_or(String::new(), |d| format!("; the rest is lost ({d})"))
-    );
-    for (topic, n) in per_topic {
-        println!("  {topic:<28} {n:>8}");
-    }
-    println!("  `kpe_node replay` reads what was recovered (and writes a finalised file)");
+    (chunks, None)
+}
+
+/// Channel by channel, from a scan of the messages (the summary is not trusted as input).
+#[derive(Default)]
+struct ChannelStats {
+    topic: String,
+    type_name: String,
+    count: u64,
+    first: u64,
+    last: u64,
 }
 
 pub fn run(path: &Path) -> CmdResult {
     let log = InputLog::open(path)?;
     for (file, bytes) in &log.files {
         println!("{}  ({} bytes)", file.display(), bytes.len());
-        let summary = match mcap::Summary::read(bytes) {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                recover(bytes, "no summary section (file not finalised)");
-                continue;
-            }
-            Err(e) => {
-                recover(
-                    bytes,
-                    &format!("no readable summary ({e}): the file was cut short"),
-                );
-                continue;
-            }
-        };
-        let stats = summary.stats.as_ref();
-        if let Some(s) = stats {
-            let secs = (s.message_end_time.saturating_sub(s.message_start_time)) as f64 / 1e9;
+        let mut channels: std::collections::BTreeMap<u16, ChannelStats> = Default::default();
+        let (mut messages, mut first, mut last) = (0u64, u64::MAX, 0u64);
+        let mut damage = None;
+        for m in BoundedMessages::new(bytes) {
+            let m = match m {
+                Ok(m) => m,
+                Err(e) => {
+                    damage = Some(e.to_string());
+                    break;
+                }
+            };
+            messages += 1;
+            (first, last) = (first.min(m.log_time), last.max(m.log_time));
+            let c = channels
+                .entry(m.channel.id)
+                .or_insert_with(|| ChannelStats {
+                    topic: m.channel.topic.clone(),
+                    type_name: m
+                        .channel
+                        .schema
+                        .as_ref()
+                        .map_or("-".into(), |s| s.name.clone()),
+                    first: m.log_time,
+                    ..ChannelStats::default()
+                });
+            c.count += 1;
+            c.last = m.log_time;
+        }
+        let (chunks, chunk_damage) = chunk_scan(bytes);
+        let secs = last.saturating_sub(first.min(last)) as f64 / 1e9;
+        println!(
+            "  {messages} messages over {secs:.3} s, {} channels, {chunks} chunks",
+            channels.len()
+        );
+        if let Some(d) = damage.or(chunk_damage) {
             println!(
-                "  {} messages over {:.3} s, {} channels, {} chunks",
-                s.message_count, secs, s.channel_count, s.chunk_count
+                "  the file is cut short or damaged ({d}): recovered {messages} messages in {chunks} complete chunks; the rest is lost"
             );
+            println!("  `kpe_node replay` reads what was recovered (and writes a finalised file)");
         }
         println!(
             "  {:<28} {:<36} {:>8} {:>9}",
             "topic", "type", "count", "rate Hz"
         );
-        for ch in summary.channels.values() {
-            let count = stats
-                .and_then(|s| s.channel_message_counts.get(&ch.id))
-                .copied()
-                .unwrap_or(0);
-            let secs = stats
-                .map(|s| s.message_end_time.saturating_sub(s.message_start_time) as f64 / 1e9)
-                .unwrap_or(0.0);
-            let rate = if secs > 0.0 && count > 1 {
-                (count - 1) as f64 / secs
+        for c in channels.values() {
+            let secs = c.last.saturating_sub(c.first) as f64 / 1e9;
+            let rate = if secs > 0.0 && c.count > 1 {
+                (c.count - 1) as f64 / secs
             } else {
                 0.0
             };
-            let ty = ch.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("-");
-            println!("  {:<28} {:<36} {:>8} {:>9.2}", ch.topic, ty, count, rate);
+            println!(
+                "  {:<28} {:<36} {:>8} {:>9.2}",
+                c.topic, c.type_name, c.count, rate
+            );
         }
     }
     // One decoded encoding, to show what the output looks like.

@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -13,7 +13,7 @@ use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs, load_calibration};
 use crate::io::emit::emit_ready;
 use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
-use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
+use crate::io::mcap::{BoundedMessages, InputLog, QosProfile, Ros2McapWriter};
 use crate::io::ros2::replay_publisher::{Ros2ReplayCounters, Ros2ReplayPublisher};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
@@ -149,24 +149,6 @@ impl Topics {
             output: ros.remap(&p.topic_output),
         }
     }
-
-    /// Checks that every input topic present carries the type it must, as CDR.
-    fn check(&self, log: &InputLog) -> anyhow::Result<()> {
-        let want = [
-            (&self.camera_info, CameraInfo::TYPE_NAME),
-            (&self.detections, Detection2DArray::TYPE_NAME),
-            (&self.image, Image::TYPE_NAME),
-        ];
-        for (path, bytes) in &log.files {
-            let Ok(Some(summary)) = mcap::Summary::read(bytes) else {
-                continue; // no summary (e.g. truncated): checked message by message instead
-            };
-            for ch in summary.channels.values() {
-                check_channel(ch, &want).with_context(|| path.display().to_string())?;
-            }
-        }
-        Ok(())
-    }
 }
 
 fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Result<()> {
@@ -222,7 +204,6 @@ pub fn replay_log(
     opts: &ReplayOptions,
 ) -> Result<ReplaySummary, Failure> {
     let topics = Topics::new(params, ros);
-    topics.check(log).map_err(Failure::Runtime)?;
     let mut pipeline = Pipeline::new(params);
     if let Some(path) = params.camera_info_url.strip_prefix("file://") {
         let info = load_calibration(Path::new(path)).map_err(Failure::usage)?;
@@ -241,9 +222,13 @@ pub fn replay_log(
     if opts.publish_inputs
         && let Some(r) = ros2.as_mut()
     {
+        // A pass over the log for its channels (the summary is not trusted as input).
+        let mut seen = std::collections::BTreeSet::new();
         for (_, bytes) in &log.files {
-            if let Ok(Some(summary)) = mcap::Summary::read(bytes) {
-                summary.channels.values().for_each(|ch| r.declare_input(ch));
+            for m in BoundedMessages::new(bytes).map_while(Result::ok) {
+                if seen.insert(m.channel.id) {
+                    r.declare_input(&m.channel);
+                }
             }
         }
     }

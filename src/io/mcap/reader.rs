@@ -168,16 +168,59 @@ impl InputLog {
 
 /// The largest record accepted inside a file: the file's own size, or 256 MiB (SPEC's default
 /// `limits.max_frame_bytes`) for records that compressed well. A length field beyond it is
-/// an error, not an allocation: the mcap crate's `MessageStream` sets no such limit inside
-/// chunks (fuzzing found a 4 EiB request), so messages are read with its sans-I/O reader,
-/// which takes one.
+/// an error, not an allocation.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
 
-/// The messages of one MCAP file in file order, every record length checked against
-/// [`MAX_RECORD_BYTES`] before anything is allocated; the end magic is not required, so a
-/// file cut short yields what precedes the damage, then one error.
+/// Takes a u32-length-prefixed field off the front of `b`, if it fits.
+fn take_prefixed<'a>(b: &mut &'a [u8]) -> Option<&'a [u8]> {
+    let len = u32::from_le_bytes(b.get(..4)?.try_into().ok()?) as usize;
+    let field = b.get(4..4usize.checked_add(len)?)?;
+    *b = &b[4 + len..];
+    Some(field)
+}
+
+/// Whether every length inside a Schema, Channel or Message record fits in the record. The
+/// mcap crate's parser reserves a string's declared length before reading it (fuzzing found a
+/// 4 GiB request from a 300-byte record), so lengths are checked here first.
+fn record_fits(op: u8, body: &[u8]) -> bool {
+    use mcap::records::op;
+    let check = || -> Option<()> {
+        match op {
+            op::SCHEMA => {
+                let mut b = body.get(2..)?;
+                take_prefixed(&mut b)?; // name
+                take_prefixed(&mut b)?; // encoding
+                take_prefixed(&mut b)?; // data
+            }
+            op::CHANNEL => {
+                let mut b = body.get(4..)?;
+                take_prefixed(&mut b)?; // topic
+                take_prefixed(&mut b)?; // message encoding
+                let mut map = take_prefixed(&mut b)?; // metadata, key/value strings
+                while !map.is_empty() {
+                    take_prefixed(&mut map)?;
+                    take_prefixed(&mut map)?;
+                }
+            }
+            op::MESSAGE => {
+                body.get(..22)?;
+            }
+            _ => {}
+        }
+        Some(())
+    };
+    check().is_some()
+}
+
+/// The messages of one MCAP file in file order, read with the mcap crate's sans-I/O reader
+/// and a record-length limit ([`MAX_RECORD_BYTES`]), every record checked by
+/// [`record_fits`] before it is parsed. The end magic is not required: a file cut short yields
+/// what precedes the damage, then one error. (Written on the sans-I/O layer because the
+/// crate's `MessageStream` sets no length limit inside chunks: fuzzing found a 4 EiB
+/// request.)
 pub struct BoundedMessages<'a> {
-    reader: mcap::sans_io::MessageReader,
+    reader: mcap::sans_io::LinearReader,
+    channels: mcap::read::ChannelAccumulator<'static>,
     rest: &'a [u8],
     done: bool,
 }
@@ -186,12 +229,22 @@ impl<'a> BoundedMessages<'a> {
     pub fn new(bytes: &'a [u8]) -> Self {
         let options = mcap::sans_io::LinearReaderOptions::default()
             .with_skip_end_magic(true)
+            .with_emit_chunks(false)
             .with_record_length_limit(bytes.len().max(MAX_RECORD_BYTES));
         Self {
-            reader: mcap::sans_io::MessageReader::new_with_options(options),
+            reader: mcap::sans_io::LinearReader::new_with_options(options),
+            channels: mcap::read::ChannelAccumulator::default(),
             rest: bytes,
             done: false,
         }
+    }
+
+    fn fail(
+        &mut self,
+        e: mcap::McapError,
+    ) -> Option<Result<mcap::Message<'static>, mcap::McapError>> {
+        self.done = true;
+        Some(Err(e))
     }
 }
 
@@ -199,27 +252,70 @@ impl Iterator for BoundedMessages<'_> {
     type Item = Result<mcap::Message<'static>, mcap::McapError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        use mcap::sans_io::MessageReadEvent;
+        use mcap::records::{Record, op};
+        use mcap::sans_io::LinearReadEvent;
+        use std::borrow::Cow;
         if self.done {
             return None;
         }
-        while let Some(event) = self.reader.next_event() {
-            match event {
-                Ok(MessageReadEvent::ReadRequest(need)) => {
+        loop {
+            let event = match self.reader.next_event()? {
+                Ok(ev) => ev,
+                Err(e) => return self.fail(e),
+            };
+            let (opcode, data) = match event {
+                LinearReadEvent::ReadRequest(need) => {
                     let n = need.min(self.rest.len());
                     self.reader.insert(n).copy_from_slice(&self.rest[..n]);
                     self.reader.notify_read(n);
                     self.rest = &self.rest[n..];
+                    continue;
                 }
-                Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
-                Err(e) => {
+                LinearReadEvent::Record { opcode, data } => (opcode, data),
+            };
+            match opcode {
+                op::SCHEMA | op::CHANNEL | op::MESSAGE => {}
+                // Messages end at the data section; the summary only repeats what came before.
+                op::DATA_END => {
                     self.done = true;
-                    return Some(Err(e));
+                    return None;
                 }
+                _ => continue,
+            }
+            if !record_fits(opcode, data) {
+                let e = mcap::McapError::UnexpectedEof;
+                return self.fail(e);
+            }
+            let record = match mcap::parse_record(opcode, data) {
+                Ok(r) => r.into_owned(),
+                Err(e) => return self.fail(e),
+            };
+            let added = match record {
+                Record::Schema { header, data } => self
+                    .channels
+                    .add_schema(header, Cow::Owned(data.into_owned()))
+                    .map(|_| ()),
+                Record::Channel(chan) => self.channels.add_channel(chan),
+                Record::Message { header, data } => {
+                    let Some(channel) = self.channels.get(header.channel_id) else {
+                        return self.fail(mcap::McapError::UnknownChannel(
+                            header.sequence,
+                            header.channel_id,
+                        ));
+                    };
+                    return Some(Ok(mcap::Message {
+                        channel,
+                        sequence: header.sequence,
+                        log_time: header.log_time,
+                        publish_time: header.publish_time,
+                        data: Cow::Owned(data.into_owned()),
+                    }));
+                }
+                _ => Ok(()),
+            };
+            if let Err(e) = added {
+                return self.fail(e);
             }
         }
-        self.done = true;
-        None
     }
 }
-
