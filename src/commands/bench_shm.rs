@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::CmdResult;
 use super::bench::{bench_boxes, kitti_camera};
 use crate::config::{Mode, Parameters};
-use crate::io::iceoryx2::{KpeFrameHeader, ShmPublisher, ShmSettings, ShmSubscriber};
+use crate::io::iceoryx2::{ShmPublisher, ShmSettings, ShmSubscriber, create_node, open_service};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::vision_msgs::{Detection2D, Detection2DArray};
 use crate::pipeline::Pipeline;
@@ -75,24 +75,9 @@ fn raw_round_trip(len: usize, iters: usize) -> anyhow::Result<Percentiles> {
         max_subscribers: 2,
         buffer_size: 2,
     };
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| anyhow!("iceoryx2 node: {e:?}"))?;
-    let name: ServiceName = settings
-        .service
-        .as_str()
-        .try_into()
-        .map_err(|e| anyhow!("{e:?}"))?;
-    let service = node
-        .service_builder(&name)
-        .publish_subscribe::<[u8]>()
-        .user_header::<KpeFrameHeader>()
-        .payload_alignment(Alignment::new(64).ok_or_else(|| anyhow!("alignment"))?)
-        .max_subscribers(2)
-        .subscriber_max_buffer_size(2)
-        .open_or_create()
-        .map_err(|e| anyhow!("service: {e:?}"))?;
+    // The same node and service settings as ours; only the publish path is raw.
+    let node = create_node("kpe_bench_raw")?;
+    let service = open_service(&node, &settings)?;
     let publisher = service
         .publisher_builder()
         .initial_max_slice_len(len)

@@ -7,7 +7,6 @@ use iceoryx2::prelude::ZeroCopySend;
 use thiserror::Error;
 
 use crate::encoding::DenseLayout;
-use crate::encoding::EncodingKind;
 use crate::pipeline::{BlockSizes, BlockView, EncodedFrame, FrameBlocks};
 
 /// "KPE0", little endian.
@@ -100,15 +99,6 @@ const _: () = {
     assert!(offset_of!(KpeRoiRecord, index) == 36);
 };
 
-fn encoding_code(k: EncodingKind) -> u32 {
-    match k {
-        EncodingKind::Kpe => 0,
-        EncodingKind::ImageLocation => 1,
-        EncodingKind::Camconv => 2,
-        EncodingKind::Ray => 3,
-    }
-}
-
 fn align_up(n: usize) -> usize {
     n.div_ceil(BLOCK_ALIGN) * BLOCK_ALIGN
 }
@@ -196,7 +186,7 @@ impl FrameLayout {
             cy: frame.cy,
             num_rois: self.num_rois as u32,
             num_frequencies: frame.num_frequencies,
-            encoding: encoding_code(frame.encoding),
+            encoding: frame.encoding.code(),
             flags: if frame.layout == DenseLayout::Hwc && frame.dense_width > 0 {
                 FLAG_DENSE_HWC
             } else {
@@ -237,6 +227,38 @@ impl FrameLayout {
             return Err(LayoutError::PayloadMisaligned);
         }
         let s = &self.sizes;
+        // A layout from `of` always holds; one built by hand (or from a received header)
+        // must too before the slices below are cut.
+        let spans = [
+            (
+                self.rois_offset,
+                self.angles_offset,
+                self.num_rois.saturating_mul(40),
+            ),
+            (
+                self.angles_offset,
+                self.sparse_offset,
+                s.angles.saturating_mul(4),
+            ),
+            (
+                self.sparse_offset,
+                self.dense_offset,
+                s.sparse.saturating_mul(4),
+            ),
+            (
+                self.dense_offset,
+                self.crops_offset,
+                s.dense.saturating_mul(4),
+            ),
+            (self.crops_offset, self.total, s.crops),
+        ];
+        if self.rois_offset != 0
+            || spans
+                .iter()
+                .any(|&(start, end, len)| end < start || end - start < len)
+        {
+            return Err(LayoutError::Overflow);
+        }
         let (rois, rest) = payload.split_at_mut(self.angles_offset);
         let (angles, rest) = rest.split_at_mut(self.sparse_offset - self.angles_offset);
         let (sparse, rest) = rest.split_at_mut(self.dense_offset - self.sparse_offset);
@@ -433,6 +455,25 @@ mod tests {
         bad.crop_height = 2;
         bad.crop_width = 2;
         assert!(FrameLayout::from_header(&bad, need).is_err());
+    }
+
+    #[test]
+    fn split_refuses_a_layout_that_does_not_fit() {
+        let mut f = EncodedFrame::default();
+        f.header.frame_id = "cam".into();
+        let good = FrameLayout::of(&f);
+        let mut buf = vec![0u64; 64]; // 512 bytes, 8-aligned; used from a 64-aligned start
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut buf);
+        let start = bytes.as_ptr().align_offset(BLOCK_ALIGN);
+        let payload = &mut bytes[start..start + 256];
+        assert!(good.split(payload).is_ok());
+        let mut bad = good;
+        bad.angles_offset = 128;
+        bad.sparse_offset = 64; // before angles
+        assert!(bad.split(payload).is_err());
+        let mut bad = good;
+        bad.num_rois = usize::MAX;
+        assert!(bad.split(payload).is_err());
     }
 
     #[test]

@@ -10,4 +10,5 @@ pub use frame_layout::{
     LayoutError, ROI_CLIPPED, write_records,
 };
 pub use publisher::{ShmCounters, ShmError, ShmOutcome, ShmPublisher, ShmSettings};
+pub(crate) use publisher::{create_node, open_service};
 pub use subscriber::{ReceivedFrame, ShmSubscriber};

@@ -172,11 +172,8 @@ impl ShmPublisher {
         let sample = match self.publisher.loan_slice_uninit(layout.total) {
             Ok(s) => s,
             Err(e) => {
-                self.counters.loan_failures += 1;
-                self.last_problem = Some(format!("loan of {} bytes: {e:?}", layout.total));
-                let frame = pipeline.encode_prepared_owned()?;
-                before_send(frame, frame.blocks());
-                return Ok(ShmOutcome::Failed);
+                let problem = format!("loan of {} bytes: {e:?}", layout.total);
+                return self.without_sample(pipeline, before_send, problem);
             }
         };
         // SAFETY: the payload is shared memory mapped from a file: its bytes always hold
@@ -190,12 +187,9 @@ impl ShmPublisher {
             Ok(v) => v,
             Err(e) => {
                 // Only if the service's alignment were wrong; dropping the sample returns it.
-                self.counters.loan_failures += 1;
-                self.last_problem = Some(format!("sample layout: {e}"));
                 drop(sample);
-                let frame = pipeline.encode_prepared_owned()?;
-                before_send(frame, frame.blocks());
-                return Ok(ShmOutcome::Failed);
+                let problem = format!("sample layout: {e}");
+                return self.without_sample(pipeline, before_send, problem);
             }
         };
         write_records(pipeline.frame(), records);
@@ -216,6 +210,24 @@ impl ShmPublisher {
                 Ok(ShmOutcome::Failed)
             }
         }
+    }
+
+    /// No usable sample: the frame is encoded into the pipeline's own blocks, so the other
+    /// outputs still get it, and the failure is counted.
+    fn without_sample<F>(
+        &mut self,
+        pipeline: &mut Pipeline,
+        before_send: F,
+        problem: String,
+    ) -> Result<ShmOutcome, EncodeError>
+    where
+        F: FnOnce(&EncodedFrame, BlockView<'_>),
+    {
+        self.counters.loan_failures += 1;
+        self.last_problem = Some(problem);
+        let frame = pipeline.encode_prepared_owned()?;
+        before_send(frame, frame.blocks());
+        Ok(ShmOutcome::Failed)
     }
 
     fn maybe_cleanup(&mut self) {

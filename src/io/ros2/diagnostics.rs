@@ -128,8 +128,9 @@ impl DiagnosticsState {
                 format!("{:.1}", v[((v.len() - 1) as f64 * q).round() as usize])
             }
         };
-        let bad_cal =
-            c.skipped_bad_calibration - l.skipped_bad_calibration.min(c.skipped_bad_calibration);
+        let bad_cal = c
+            .skipped_bad_calibration
+            .saturating_sub(l.skipped_bad_calibration);
         let no_info = c
             .skipped_no_camera_info
             .saturating_sub(l.skipped_no_camera_info);

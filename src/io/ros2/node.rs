@@ -68,7 +68,6 @@ struct Outputs {
     shm: Option<ShmPublisher>,
     ros2: Option<Publisher<RawCdr>>,
     cdr: Vec<u8>,
-    raw: RawCdr,
     published: u64,
     start: Instant,
 }
@@ -80,16 +79,15 @@ impl Outputs {
         diag: &mut DiagnosticsState,
     ) -> Result<(), NodeError> {
         let start = self.start;
-        let (ros2, raw, published) = (&self.ros2, &mut self.raw, &mut self.published);
+        let (ros2, published) = (&self.ros2, &mut self.published);
         emit_ready(
             pipeline,
             self.shm.as_mut(),
             &mut self.cdr,
             |frame, bytes| {
                 if let Some(p) = ros2 {
-                    raw.set_from_encapsulated(bytes);
                     // A full send window loses this frame for a slow subscriber; it is not a stop.
-                    if p.publish(raw.clone()).is_ok() {
+                    if p.publish(RawCdr::from_encapsulated(bytes)).is_ok() {
                         *published += 1;
                     }
                 }
@@ -245,7 +243,6 @@ async fn run_async(params: Parameters, ros: &RosArgs) -> Result<(), NodeError> {
         shm,
         ros2: out_pub,
         cdr: Vec::new(),
-        raw: RawCdr::default(),
         published: 0,
         start,
     };

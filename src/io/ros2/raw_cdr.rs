@@ -8,10 +8,10 @@ use serde::ser::{Serialize, SerializeTuple, Serializer};
 pub struct RawCdr(pub Vec<u8>);
 
 impl RawCdr {
-    /// Takes a buffer that starts with the encapsulation header.
-    pub fn set_from_encapsulated(&mut self, buf: &[u8]) {
-        self.0.clear();
-        self.0.extend_from_slice(buf.get(4..).unwrap_or(&[]));
+    /// The body of a buffer that starts with the encapsulation header. ros2-client's
+    /// `publish` takes the message by value, so this one copy is the ROS path's only one.
+    pub fn from_encapsulated(buf: &[u8]) -> Self {
+        Self(buf.get(4..).unwrap_or(&[]).to_vec())
     }
 }
 
@@ -42,8 +42,7 @@ mod tests {
             ..RoiEncodingArray::default()
         };
         let full = msgs::encode(&m).expect("encode");
-        let mut raw = RawCdr::default();
-        raw.set_from_encapsulated(&full);
+        let raw = RawCdr::from_encapsulated(&full);
         let again = msgs::encode(&raw).expect("encode raw");
         assert_eq!(again, full);
     }

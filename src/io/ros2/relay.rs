@@ -67,9 +67,7 @@ pub fn run(from: &str, to: &str, ros: &RosArgs) -> Result<(), NodeError> {
                         let mut reply = canned.clone();
                         reply.header = m.header;
                         if crate::msgs::encode_into(&reply, &mut cdr).is_ok() {
-                            let mut raw = RawCdr::default();
-                            raw.set_from_encapsulated(&cdr);
-                            let _ = publisher.publish(raw);
+                            let _ = publisher.publish(RawCdr::from_encapsulated(&cdr));
                         }
                     }
                 },

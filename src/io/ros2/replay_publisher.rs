@@ -26,7 +26,6 @@ pub struct Ros2ReplayPublisher {
     graph: RosGraph,
     output: Publisher<RawCdr>,
     inputs: BTreeMap<u16, Option<Publisher<RawCdr>>>,
-    raw: RawCdr,
     pub counters: Ros2ReplayCounters,
 }
 
@@ -54,15 +53,13 @@ impl Ros2ReplayPublisher {
             graph,
             output,
             inputs: BTreeMap::new(),
-            raw: RawCdr::default(),
             counters: Ros2ReplayCounters::default(),
         })
     }
 
     /// One frame's encodings (CDR with encapsulation header).
     pub fn publish_output(&mut self, cdr: &[u8]) {
-        self.raw.set_from_encapsulated(cdr);
-        if self.output.publish(self.raw.clone()).is_ok() {
+        if self.output.publish(RawCdr::from_encapsulated(cdr)).is_ok() {
             self.counters.encodings_published += 1;
         }
     }
@@ -100,8 +97,7 @@ impl Ros2ReplayPublisher {
             self.counters.inputs_skipped += 1;
             return;
         };
-        self.raw.set_from_encapsulated(cdr);
-        if p.publish(self.raw.clone()).is_ok() {
+        if p.publish(RawCdr::from_encapsulated(cdr)).is_ok() {
             self.counters.inputs_published += 1;
         }
     }
