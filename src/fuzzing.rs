@@ -56,15 +56,13 @@ fn fuzz_camera() -> CameraInfo {
 
 /// An MCAP input (as `replay` reads it) through the pipeline, no output file.
 pub fn mcap_input(data: &[u8]) {
-    let log = InputLog {
-        files: vec![("fuzz.mcap".into(), data.to_vec())],
-    };
     let params = Parameters {
         crops_enabled: true,
         crops_height: 4,
         crops_width: 4,
         ..Parameters::default()
     };
+    let log = InputLog::from_bytes("fuzz.mcap", data.to_vec(), 1 << 20);
     let opts = ReplayOptions {
         rate: None,
         delay: Duration::ZERO,

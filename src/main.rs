@@ -229,7 +229,10 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             commands::synth::run(&o, out)
         }
         Some(Command::Demo { out }) => commands::demo::run(out),
-        Some(Command::Inspect { file }) => commands::inspect::run(file),
+        Some(Command::Inspect { file }) => {
+            let p = params()?;
+            commands::inspect::run(file, commands::replay::limit_usize(p.max_message_bytes))
+        }
         Some(Command::Record {
             out,
             topics,

@@ -136,3 +136,38 @@ fn frames_waiting_for_images_that_never_come_still_go_out() {
         (1000, 1000, 1000, 0)
     );
 }
+
+#[test]
+fn messages_over_limits_max_message_bytes_are_skipped_and_counted() {
+    let params = Parameters {
+        crops_enabled: true,
+        crops_height: 8,
+        crops_width: 8,
+        max_message_bytes: 4096,
+        ..Parameters::default()
+    };
+    let mut p = Pipeline::new(&params);
+    p.push_camera_info(pinhole(500.0));
+    // A 640x480 rgb8 image (921 600 bytes), as a DDS subscription would hand it over.
+    let mut big = common::image();
+    (big.width, big.height, big.step) = (640, 480, 1920);
+    big.data = vec![9; 1920 * 480];
+    big.header.stamp = Time { sec: 1, nanosec: 0 };
+    p.push_image(big.clone());
+    assert_eq!(p.counters().inputs_bad_payload, 1);
+    let problem = p.last_problem.clone().unwrap_or_default();
+    assert!(
+        problem.contains("image of 921600 bytes") && problem.contains("limits.max_message_bytes"),
+        "{problem}"
+    );
+    // The same image as CDR, and an oversized detections payload: skipped and counted too.
+    p.push_image_cdr(&kpe_node::msgs::encode(&big).expect("encode"));
+    p.push_detections_cdr(&vec![0u8; 5000], 0);
+    let c = p.counters();
+    assert_eq!((c.inputs_bad_payload, c.skipped_bad_payload), (2, 1));
+    // The frame of stamp 1 still goes out (without crops: its image was refused).
+    p.push_detections(dets(1), 1);
+    p.finish();
+    assert_eq!(drain(&mut p), vec![(1, 500.0)]);
+    assert_eq!(p.counters().crops_no_image, 1);
+}

@@ -237,6 +237,72 @@ fn truncated_input_gives_a_complete_output() {
 }
 
 #[test]
+fn a_record_over_limits_max_message_bytes_stops_reading_with_the_reason() {
+    let dir = common::temp_dir("replay_limit");
+    let inp = dir.join("in.mcap");
+    let mut msgs = Vec::new();
+    for i in 0..3 {
+        msgs.extend(frame_msgs(i, &good_info()));
+    }
+    // A 100 kB record (an image topic; its content does not matter, its length does).
+    msgs.push((
+        "/camera/image_raw",
+        Image::TYPE_NAME,
+        103_000_000_000,
+        vec![7u8; 100_000],
+    ));
+    for i in 3..6 {
+        msgs.extend(frame_msgs(i, &good_info()));
+    }
+    write_log(&inp, &msgs);
+    let out = dir.join("out.mcap");
+
+    // The default limit (256 MiB) reads everything.
+    let (code, stdout, err) = kpe(&["replay", s(&inp), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary_numbers(&stdout).1, 6, "{stdout}");
+    assert!(!stdout.contains("input ended early"), "{stdout}");
+
+    // 64 KiB: the frames before the big record are encoded; the reason names the parameter.
+    let limit = ["--ros-args", "-p", "limits.max_message_bytes:=65536"];
+    let mut args = vec!["replay", s(&inp), "--out", s(&out)];
+    args.extend(limit);
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("input ended early"), "{stdout}");
+    assert!(
+        stdout.contains("larger than limits.max_message_bytes (65536)"),
+        "{stdout}"
+    );
+    assert_eq!(summary_numbers(&stdout).1, 3, "{stdout}");
+    let secs: Vec<i32> = encodings(&out).iter().map(|e| e.header.stamp.sec).collect();
+    assert_eq!(secs, vec![100, 101, 102]);
+
+    let mut args = vec!["inspect", s(&inp)];
+    args.extend(limit);
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("larger than limits.max_message_bytes (65536)")
+            && stdout.contains("recovered 6 messages"),
+        "{stdout}"
+    );
+
+    // Below the parameter's range: a usage error naming it.
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&out),
+        "--ros-args",
+        "-p",
+        "limits.max_message_bytes:=10",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("limits.max_message_bytes"), "{err}");
+}
+
+#[test]
 fn wrong_type_on_a_topic_names_topic_and_type() {
     let dir = common::temp_dir("replay_type");
     let inp = dir.join("in.mcap");

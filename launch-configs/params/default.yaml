@@ -54,5 +54,6 @@ kpe_encoder:
     limits:
       max_rois: 4096                 # boxes per frame; extra ones are dropped and counted
       max_frame_bytes: 268435456     # cap on one frame's output (256 MiB)
+      max_message_bytes: 268435456   # largest input message or MCAP record (256 MiB)
     # Accepted as every ROS 2 node does; kpe_node's output stamps are always the inputs'.
     use_sim_time: false

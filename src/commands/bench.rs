@@ -210,7 +210,10 @@ pub fn run_replay(json: bool) -> CmdResult {
         },
         &input,
     )?;
-    let log = InputLog::open(&input)?;
+    let log = InputLog::open(
+        &input,
+        crate::commands::replay::limit_usize(Parameters::default().max_message_bytes),
+    )?;
     let params = Parameters::default();
     let ros = RosArgs::default();
     let opts = ReplayOptions {

@@ -28,7 +28,10 @@ pub fn run(dir: &Path) -> CmdResult {
         ..SynthOptions::default()
     };
     write_synth(&o, &input)?;
-    let log = InputLog::open(&input)?;
+    let log = InputLog::open(
+        &input,
+        crate::commands::replay::limit_usize(Parameters::default().max_message_bytes),
+    )?;
     let out = dir.join("demo.mcap");
     let params = Parameters::default();
     let opts = ReplayOptions {

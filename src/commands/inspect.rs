@@ -3,28 +3,39 @@
 use std::path::Path;
 
 use super::CmdResult;
-use crate::io::mcap::{BoundedMessages, InputLog};
+use crate::io::mcap::{InputLog, LogFile};
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::{RosMessage, decode};
 
 /// Top-level chunks that are complete, and the damage that stopped the scan, if any. Only
-/// opcodes are looked at: no record is parsed here.
-fn chunk_scan(bytes: &[u8]) -> (u64, Option<String>) {
+/// opcodes are looked at: no record is parsed here. A chunk is at most `max_record_bytes`
+/// (`limits.max_message_bytes`) long, or it counts as damage.
+fn chunk_scan(file: &LogFile, max_record_bytes: usize) -> (u64, Option<String>) {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    use std::io::Read;
+    let mut source = match file.reader() {
+        Ok(s) => s,
+        Err(e) => return (0, Some(e.to_string())),
+    };
     let mut r = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_skip_end_magic(false)
             .with_emit_chunks(true)
-            .with_record_length_limit(bytes.len()),
+            .with_record_length_limit(max_record_bytes),
     );
-    let (mut rest, mut chunks) = (bytes, 0u64);
+    let mut chunks = 0u64;
     while let Some(ev) = r.next_event() {
         match ev {
             Ok(LinearReadEvent::ReadRequest(need)) => {
-                let n = need.min(rest.len());
-                r.insert(n).copy_from_slice(&rest[..n]);
+                let buf = r.insert(need);
+                let n = loop {
+                    match source.read(buf) {
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        Err(e) => return (chunks, Some(e.to_string())),
+                        Ok(n) => break n,
+                    }
+                };
                 r.notify_read(n);
-                rest = &rest[n..];
             }
             Ok(LinearReadEvent::Record { opcode, .. }) => {
                 if opcode == mcap::records::op::CHUNK {
@@ -47,14 +58,14 @@ struct ChannelStats {
     last: u64,
 }
 
-pub fn run(path: &Path) -> CmdResult {
-    let log = InputLog::open(path)?;
-    for (file, bytes) in &log.files {
-        println!("{}  ({} bytes)", file.display(), bytes.len());
+pub fn run(path: &Path, max_record_bytes: usize) -> CmdResult {
+    let log = InputLog::open(path, max_record_bytes)?;
+    for file in &log.files {
+        println!("{}  ({} bytes)", file.path.display(), file.len);
         let mut channels: std::collections::BTreeMap<u16, ChannelStats> = Default::default();
         let (mut messages, mut first, mut last) = (0u64, u64::MAX, 0u64);
         let mut damage = None;
-        for m in BoundedMessages::new(bytes) {
+        for m in file.messages(max_record_bytes)? {
             let m = match m {
                 Ok(m) => m,
                 Err(e) => {
@@ -79,7 +90,7 @@ pub fn run(path: &Path) -> CmdResult {
             c.count += 1;
             c.last = m.log_time;
         }
-        let (chunks, chunk_damage) = chunk_scan(bytes);
+        let (chunks, chunk_damage) = chunk_scan(file, max_record_bytes);
         let secs = last.saturating_sub(first.min(last)) as f64 / 1e9;
         println!(
             "  {messages} messages over {secs:.3} s, {} channels, {chunks} chunks",

@@ -13,7 +13,7 @@ use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs, load_calibration};
 use crate::io::emit::emit_ready;
 use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
-use crate::io::mcap::{BoundedMessages, InputLog, QosProfile, Ros2McapWriter};
+use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
 use crate::io::ros2::replay_publisher::{Ros2ReplayCounters, Ros2ReplayPublisher};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
@@ -224,8 +224,11 @@ pub fn replay_log(
     {
         // A pass over the log for its channels (the summary is not trusted as input).
         let mut seen = std::collections::BTreeSet::new();
-        for (_, bytes) in &log.files {
-            for m in BoundedMessages::new(bytes).map_while(Result::ok) {
+        for file in &log.files {
+            let Ok(messages) = file.messages(log.max_record_bytes) else {
+                continue;
+            };
+            for m in messages.map_while(Result::ok) {
                 if seen.insert(m.channel.id) {
                     r.declare_input(&m.channel);
                 }
@@ -361,8 +364,13 @@ pub fn run(
     ros: &RosArgs,
     opts: &ReplayOptions,
 ) -> CmdResult {
-    let log = InputLog::open(input)?;
+    let log = InputLog::open(input, limit_usize(params.max_message_bytes))?;
     let summary = replay_log(&log, Some(out), params, ros, opts)?;
     summary.print();
     Ok(())
+}
+
+/// `limits.max_message_bytes` as a record-length limit (saturating on 32-bit targets).
+pub fn limit_usize(bytes: u64) -> usize {
+    usize::try_from(bytes).unwrap_or(usize::MAX)
 }

@@ -59,7 +59,7 @@ struct CalibrationYaml {
 
 /// Reads a calibration file into a CameraInfo (header empty).
 pub fn load_calibration(path: &Path) -> Result<CameraInfo, CalibrationFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CalibrationFileError::Read {
+    let text = super::read_text_file(path).map_err(|source| CalibrationFileError::Read {
         path: path.display().to_string(),
         source,
     })?;

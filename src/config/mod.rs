@@ -6,11 +6,13 @@ mod calibration;
 mod parameters;
 mod params_file;
 mod ros_args;
+mod text_file;
 
 pub use calibration::{CalibrationFileError, load_calibration, parse_calibration};
 pub use parameters::{CameraInfoPolicy, Mode, PARAMETER_NAMES, ParamError, Parameters, QosInput};
 pub use params_file::{ParamsFileError, load_params_file, parse_params_file};
 pub use ros_args::{RosArgs, RosArgsError, split_ros_args};
+pub use text_file::{MAX_TEXT_FILE_BYTES, read_text_file};
 
 use std::path::PathBuf;
 

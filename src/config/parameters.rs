@@ -74,6 +74,8 @@ pub struct Parameters {
     pub iceoryx2_buffer_size: u32,
     pub max_rois: u32,
     pub max_frame_bytes: u64,
+    /// The largest input message or MCAP record accepted.
+    pub max_message_bytes: u64,
     pub use_sim_time: bool,
 }
 
@@ -104,6 +106,7 @@ impl Default for Parameters {
             iceoryx2_buffer_size: 2,
             max_rois: 4096,
             max_frame_bytes: 256 * 1024 * 1024,
+            max_message_bytes: 256 * 1024 * 1024,
             use_sim_time: false,
         }
     }
@@ -142,6 +145,7 @@ pub const PARAMETER_NAMES: &[&str] = &[
     "iceoryx2.buffer_size",
     "limits.max_rois",
     "limits.max_frame_bytes",
+    "limits.max_message_bytes",
     "use_sim_time",
 ];
 
@@ -343,6 +347,7 @@ impl Parameters {
             "iceoryx2.buffer_size" => self.iceoryx2_buffer_size = int_in(name, v, 1, 1024)? as u32,
             "limits.max_rois" => self.max_rois = int_in(name, v, 1, 1 << 20)? as u32,
             "limits.max_frame_bytes" => self.max_frame_bytes = int_in(name, v, 1024, 1 << 40)?,
+            "limits.max_message_bytes" => self.max_message_bytes = int_in(name, v, 1024, 1 << 40)?,
             "use_sim_time" => self.use_sim_time = boolean(name, v)?,
             _ => return Err(err(name, "no such parameter")),
         }
@@ -435,6 +440,7 @@ impl Parameters {
             "iceoryx2.buffer_size" => n(self.iceoryx2_buffer_size.into()),
             "limits.max_rois" => n(self.max_rois.into()),
             "limits.max_frame_bytes" => n(self.max_frame_bytes),
+            "limits.max_message_bytes" => n(self.max_message_bytes),
             "use_sim_time" => b(self.use_sim_time),
             _ => return None,
         })

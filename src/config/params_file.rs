@@ -33,7 +33,7 @@ pub fn load_params_file(
     namespace: &str,
     p: &mut Parameters,
 ) -> Result<(), ParamsFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Read {
+    let text = super::read_text_file(path).map_err(|source| ParamsFileError::Read {
         path: path.display().to_string(),
         source,
     })?;

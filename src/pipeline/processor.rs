@@ -146,8 +146,25 @@ impl Pipeline {
         self.last_problem = Some(format!("undecodable {what}: {e}"));
     }
 
+    /// Whether a message of `len` bytes is within `limits.max_message_bytes`; if not, the
+    /// problem is noted (the caller counts it).
+    fn fits(&mut self, what: &str, len: usize) -> bool {
+        let limit = self.params.max_message_bytes;
+        if len as u64 <= limit {
+            return true;
+        }
+        self.last_problem = Some(format!(
+            "{what} of {len} bytes skipped: larger than limits.max_message_bytes ({limit})"
+        ));
+        false
+    }
+
     /// A CDR `sensor_msgs/CameraInfo`.
     pub fn push_camera_info_cdr(&mut self, bytes: &[u8]) {
+        if !self.fits("camera info", bytes.len()) {
+            self.counters.inputs_bad_payload += 1;
+            return;
+        }
         match msgs::decode::<CameraInfo>(bytes) {
             Ok(info) => self.push_camera_info(info),
             Err(e) => {
@@ -164,6 +181,11 @@ impl Pipeline {
 
     /// A CDR `vision_msgs/Detection2DArray` with its log time (ns).
     pub fn push_detections_cdr(&mut self, bytes: &[u8], log_time: u64) {
+        if !self.fits("detections", bytes.len()) {
+            self.counters.frames_in += 1;
+            self.counters.skipped_bad_payload += 1;
+            return;
+        }
         match msgs::decode::<Detection2DArray>(bytes) {
             Ok(d) => self.push_detections(d, log_time),
             Err(e) => {
@@ -183,6 +205,10 @@ impl Pipeline {
     /// A decoded image (used only when crops are on).
     pub fn push_image(&mut self, img: Image) {
         self.counters.images_in += 1;
+        if !self.fits("image", img.data.len()) {
+            self.counters.inputs_bad_payload += 1;
+            return;
+        }
         if self.params.crops_enabled {
             self.assembler.push_image(img, &mut self.counters);
         }
@@ -192,6 +218,10 @@ impl Pipeline {
     pub fn push_image_cdr(&mut self, bytes: &[u8]) {
         self.counters.images_in += 1;
         if !self.params.crops_enabled {
+            return;
+        }
+        if !self.fits("image", bytes.len()) {
+            self.counters.inputs_bad_payload += 1;
             return;
         }
         match msgs::decode::<Image>(bytes) {

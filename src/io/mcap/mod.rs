@@ -5,5 +5,5 @@ mod reader;
 mod writer;
 
 pub use qos::{QosProfile, offered_qos_yaml};
-pub use reader::{BoundedMessages, InputError, InputLog, MAX_RECORD_BYTES, ReadOutcome};
+pub use reader::{BoundedMessages, InputError, InputLog, LogFile, ReadOutcome, RecordError};
 pub use writer::{Ros2McapWriter, WriterError};

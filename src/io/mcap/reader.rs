@@ -1,11 +1,15 @@
 //! Reading an input log: one `.mcap` file or a rosbag2 folder (`metadata.yaml` + `.mcap`).
 //!
-//! Files are read whole into memory and streamed message by message. A file cut short is
-//! read as far as it is readable; what stopped the reading is reported, not fatal.
+//! Files are streamed from disk message by message, so memory is bounded by the largest record
+//! (`limits.max_message_bytes`), not by the file. A file cut short is read as far as it is
+//! readable; what stopped the reading is reported, not fatal.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
+
+use crate::config::read_text_file;
 
 #[derive(Debug, Error)]
 pub enum InputError {
@@ -27,10 +31,50 @@ pub enum InputError {
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
-/// The bytes of every file of an input log, in playback order.
+/// Where one file's bytes come from: the disk (streamed), or memory (tests and fuzzing).
+#[derive(Debug)]
+enum Source {
+    Disk,
+    Memory(Vec<u8>),
+}
+
+/// One MCAP file of an input log.
+#[derive(Debug)]
+pub struct LogFile {
+    pub path: PathBuf,
+    /// Size in bytes when opened.
+    pub len: u64,
+    source: Source,
+}
+
+impl LogFile {
+    /// A fresh reader from the file's start.
+    pub fn reader(&self) -> Result<Box<dyn Read + '_>, InputError> {
+        Ok(match &self.source {
+            Source::Memory(b) => Box::new(b.as_slice()),
+            Source::Disk => {
+                Box::new(
+                    std::fs::File::open(&self.path).map_err(|source| InputError::Read {
+                        path: self.path.display().to_string(),
+                        source,
+                    })?,
+                )
+            }
+        })
+    }
+
+    /// Its messages, in file order, records bounded by `max_record_bytes`.
+    pub fn messages(&self, max_record_bytes: usize) -> Result<BoundedMessages<'_>, InputError> {
+        Ok(BoundedMessages::new(self.reader()?, max_record_bytes))
+    }
+}
+
+/// The files of an input log, in playback order.
 #[derive(Debug)]
 pub struct InputLog {
-    pub files: Vec<(PathBuf, Vec<u8>)>,
+    pub files: Vec<LogFile>,
+    /// The largest record read from any file (`limits.max_message_bytes`).
+    pub max_record_bytes: usize,
 }
 
 /// How reading went.
@@ -41,24 +85,32 @@ pub struct ReadOutcome {
     pub stopped_early: Option<String>,
 }
 
-fn read(path: &Path) -> Result<Vec<u8>, InputError> {
-    let bytes = std::fs::read(path).map_err(|source| InputError::Read {
+/// Checks that `path` is a non-empty MCAP file (by its magic) and returns its size.
+fn probe(path: &Path) -> Result<u64, InputError> {
+    let io = |source| InputError::Read {
         path: path.display().to_string(),
         source,
-    })?;
-    if bytes.is_empty() {
+    };
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len();
+    if len == 0 {
         return Err(InputError::Empty(path.display().to_string()));
     }
-    if !bytes.starts_with(MAGIC) {
+    let mut head = Vec::with_capacity(MAGIC.len());
+    (&mut f)
+        .take(MAGIC.len() as u64)
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    if head != MAGIC {
         return Err(InputError::NotMcap(path.display().to_string()));
     }
-    Ok(bytes)
+    Ok(len)
 }
 
 /// The `relative_file_paths` of a rosbag2 `metadata.yaml`.
 fn bag_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     let meta_path = dir.join("metadata.yaml");
-    let text = std::fs::read_to_string(&meta_path).map_err(|source| InputError::Read {
+    let text = read_text_file(&meta_path).map_err(|source| InputError::Read {
         path: meta_path.display().to_string(),
         source,
     })?;
@@ -116,7 +168,9 @@ fn bag_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
 }
 
 impl InputLog {
-    pub fn open(path: &Path) -> Result<Self, InputError> {
+    /// Opens a `.mcap` file or a rosbag2 folder; records inside may be up to
+    /// `max_record_bytes` long.
+    pub fn open(path: &Path, max_record_bytes: usize) -> Result<Self, InputError> {
         let paths = if path.is_dir() {
             bag_files(path)?
         } else {
@@ -124,14 +178,35 @@ impl InputLog {
         };
         let files = paths
             .into_iter()
-            .map(|p| read(&p).map(|b| (p, b)))
+            .map(|p| {
+                probe(&p).map(|len| LogFile {
+                    path: p,
+                    len,
+                    source: Source::Disk,
+                })
+            })
             .collect::<Result<_, _>>()?;
-        Ok(Self { files })
+        Ok(Self {
+            files,
+            max_record_bytes,
+        })
+    }
+
+    /// A log of one file held in memory (tests and fuzzing).
+    pub fn from_bytes(name: &str, bytes: Vec<u8>, max_record_bytes: usize) -> Self {
+        Self {
+            files: vec![LogFile {
+                path: name.into(),
+                len: bytes.len() as u64,
+                source: Source::Memory(bytes),
+            }],
+            max_record_bytes,
+        }
     }
 
     /// Total size in bytes, for progress.
     pub fn len_bytes(&self) -> u64 {
-        self.files.iter().map(|(_, b)| b.len() as u64).sum()
+        self.files.iter().map(|f| f.len).sum()
     }
 
     /// Calls `f` for every readable message of every file, in file order. Stops early
@@ -141,8 +216,15 @@ impl InputLog {
         mut f: impl FnMut(&mcap::Message<'_>) -> Result<(), E>,
     ) -> Result<ReadOutcome, E> {
         let mut out = ReadOutcome::default();
-        for (path, bytes) in &self.files {
-            for m in BoundedMessages::new(bytes) {
+        for file in &self.files {
+            let messages = match file.messages(self.max_record_bytes) {
+                Ok(m) => m,
+                Err(e) => {
+                    out.stopped_early = Some(format!("{e} (after {} messages)", out.messages));
+                    break;
+                }
+            };
+            for m in messages {
                 match m {
                     Ok(m) => {
                         out.messages += 1;
@@ -151,7 +233,7 @@ impl InputLog {
                     Err(e) => {
                         out.stopped_early = Some(format!(
                             "{}: {e} (after {} messages)",
-                            path.display(),
+                            file.path.display(),
                             out.messages
                         ));
                         break;
@@ -166,10 +248,14 @@ impl InputLog {
     }
 }
 
-/// The largest record accepted inside a file: the file's own size, or 256 MiB (SPEC's default
-/// `limits.max_frame_bytes`) for records that compressed well. A length field beyond it is
-/// an error, not an allocation.
-pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// Why a file's messages stopped before its end.
+#[derive(Debug, Error)]
+pub enum RecordError {
+    #[error("a record of {len} bytes is larger than limits.max_message_bytes ({limit})")]
+    TooLarge { len: u64, limit: usize },
+    #[error(transparent)]
+    Mcap(#[from] mcap::McapError),
+}
 
 /// Takes a u32-length-prefixed field off the front of `b`, if it fits.
 fn take_prefixed<'a>(b: &mut &'a [u8]) -> Option<&'a [u8]> {
@@ -213,43 +299,61 @@ fn record_fits(op: u8, body: &[u8]) -> bool {
 }
 
 /// The messages of one MCAP file in file order, read with the mcap crate's sans-I/O reader
-/// and a record-length limit ([`MAX_RECORD_BYTES`]), every record checked by
-/// [`record_fits`] before it is parsed. The end magic is not required: a file cut short yields
-/// what precedes the damage, then one error. (Written on the sans-I/O layer because the
-/// crate's `MessageStream` sets no length limit inside chunks: fuzzing found a 4 EiB
-/// request.)
+/// from any `Read` and a record-length limit (`limits.max_message_bytes`), every record checked
+/// by [`record_fits`] before it is parsed. Memory is a few times the largest record, whatever
+/// the file's size. The end magic is not required: a file cut short yields what precedes the
+/// damage, then one error. (Written on the sans-I/O layer because the crate's `MessageStream`
+/// sets no length limit inside chunks: fuzzing found a 4 EiB request.)
 pub struct BoundedMessages<'a> {
     reader: mcap::sans_io::LinearReader,
     channels: mcap::read::ChannelAccumulator<'static>,
-    rest: &'a [u8],
+    source: Box<dyn Read + 'a>,
+    limit: usize,
     done: bool,
 }
 
 impl<'a> BoundedMessages<'a> {
-    pub fn new(bytes: &'a [u8]) -> Self {
+    pub fn new(source: impl Read + 'a, max_record_bytes: usize) -> Self {
         let options = mcap::sans_io::LinearReaderOptions::default()
             .with_skip_end_magic(true)
             .with_emit_chunks(false)
-            .with_record_length_limit(bytes.len().max(MAX_RECORD_BYTES));
+            .with_record_length_limit(max_record_bytes);
         Self {
             reader: mcap::sans_io::LinearReader::new_with_options(options),
             channels: mcap::read::ChannelAccumulator::default(),
-            rest: bytes,
+            source: Box::new(source),
+            limit: max_record_bytes,
             done: false,
         }
     }
 
-    fn fail(
-        &mut self,
-        e: mcap::McapError,
-    ) -> Option<Result<mcap::Message<'static>, mcap::McapError>> {
+    fn fail(&mut self, e: mcap::McapError) -> Option<Result<mcap::Message<'static>, RecordError>> {
         self.done = true;
-        Some(Err(e))
+        Some(Err(match e {
+            mcap::McapError::RecordTooLarge { len, .. } | mcap::McapError::ChunkTooLarge(len) => {
+                RecordError::TooLarge {
+                    len,
+                    limit: self.limit,
+                }
+            }
+            e => RecordError::Mcap(e),
+        }))
+    }
+
+    /// Fills up to `need` bytes of the reader's buffer from the source; 0 at the end.
+    fn fill(&mut self, need: usize) -> std::io::Result<usize> {
+        let buf = self.reader.insert(need);
+        loop {
+            match self.source.read(buf) {
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                r => return r,
+            }
+        }
     }
 }
 
 impl Iterator for BoundedMessages<'_> {
-    type Item = Result<mcap::Message<'static>, mcap::McapError>;
+    type Item = Result<mcap::Message<'static>, RecordError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         use mcap::records::{Record, op};
@@ -265,10 +369,10 @@ impl Iterator for BoundedMessages<'_> {
             };
             let (opcode, data) = match event {
                 LinearReadEvent::ReadRequest(need) => {
-                    let n = need.min(self.rest.len());
-                    self.reader.insert(n).copy_from_slice(&self.rest[..n]);
-                    self.reader.notify_read(n);
-                    self.rest = &self.rest[n..];
+                    match self.fill(need) {
+                        Ok(n) => self.reader.notify_read(n),
+                        Err(e) => return self.fail(mcap::McapError::Io(e)),
+                    }
                     continue;
                 }
                 LinearReadEvent::Record { opcode, data } => (opcode, data),

@@ -1,0 +1,30 @@
+#!/bin/bash
+# Runs one fuzz target for SECONDS (at nice 19, so builds and tests keep priority), stamping
+# every libFuzzer line with the seconds elapsed, and reports when coverage last grew. A target
+# counts as plateaued when no new coverage was found during the last quarter of the run.
+#   fuzz/run_plateau.sh TARGET SECONDS
+set -u
+cd "$(dirname "$0")/.."
+target="$1"; secs="$2"
+export RUSTC_BOOTSTRAP=1
+mkdir -p fuzz/logs
+log="fuzz/logs/$target.plateau.log"
+start=$(date +%s)
+nice -n 19 cargo fuzz run -O "$target" -- -max_total_time="$secs" -max_len=65536 \
+  -print_final_stats=1 2>&1 | while IFS= read -r line; do
+    printf '%d %s\n' "$(( $(date +%s) - start ))" "$line"
+  done >"$log"
+# Lines look like "<t> #<execs> <kind> cov: <n> ft: <m> corp: ...".
+awk -v secs="$secs" '
+  $2 ~ /^#[0-9]+$/ && $4 == "cov:" {
+    execs = substr($2, 2); cov = $5 + 0; ft = $7 + 0
+    if (cov > last_cov) { last_cov = cov; cov_t = $1 }
+    if (ft > last_ft) { last_ft = ft; ft_t = $1 }
+  }
+  /stat::number_of_executed_units:/ { execs = $3 }
+  END {
+    printf "%s: %s execs in %d s, cov %d (last grew at %d s), ft %d (last grew at %d s), %s\n",
+      T, execs, secs, last_cov, cov_t, last_ft, ft_t,
+      (secs - cov_t >= secs / 4) ? "plateaued" : "still growing"
+  }' T="$target" "$log"
+grep -E 'ERROR: |SUMMARY: |panicked' "$log" | head -5
