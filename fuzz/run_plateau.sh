@@ -2,16 +2,23 @@
 # Runs one fuzz target for SECONDS (at nice 19, so builds and tests keep priority), stamping
 # every libFuzzer line with the seconds elapsed, and reports when coverage last grew. A target
 # counts as plateaued when no new coverage was found during the last quarter of the run.
-#   fuzz/run_plateau.sh TARGET SECONDS
+#   fuzz/run_plateau.sh TARGET SECONDS [TAG]   (log: fuzz/logs/TARGET.plateau[.TAG].log)
 set -u
 cd "$(dirname "$0")/.."
 target="$1"; secs="$2"
 export RUSTC_BOOTSTRAP=1
 mkdir -p fuzz/logs
-log="fuzz/logs/$target.plateau.log"
+log="fuzz/logs/$target.plateau${3:+.$3}.log"
+# The YAML-based targets get a dictionary of YAML syntax and of the names they parse.
+dict=()
+case "$target" in
+  params_file|ros_args) cat fuzz/dicts/yaml.dict fuzz/dicts/params.dict >"fuzz/logs/$target.dict" ;;
+  calibration) cat fuzz/dicts/yaml.dict fuzz/dicts/calibration.dict >"fuzz/logs/$target.dict" ;;
+esac
+[ -f "fuzz/logs/$target.dict" ] && dict=(-dict="fuzz/logs/$target.dict")
 start=$(date +%s)
 nice -n 19 cargo fuzz run -O "$target" -- -max_total_time="$secs" -max_len=65536 \
-  -print_final_stats=1 2>&1 | while IFS= read -r line; do
+  -print_final_stats=1 "${dict[@]}" 2>&1 | while IFS= read -r line; do
     printf '%d %s\n' "$(( $(date +%s) - start ))" "$line"
   done >"$log"
 # Lines look like "<t> #<execs> <kind> cov: <n> ft: <m> corp: ...".

@@ -512,3 +512,49 @@ fn replay_with_crops_fills_them_and_counts_frames_without_images() {
             .all(|e| e.rois.iter().all(|r| r.crop.data.is_empty()))
     );
 }
+
+/// Peak resident memory of one `kpe_node` run, in KiB (from `wait4`'s rusage), and its code.
+fn peak_rss_kib(args: &[&str]) -> (i32, i64) {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let mut status = 0;
+    // SAFETY: rusage is plain data, and wait4 writes it only for the child waited for.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32, "wait4");
+    (libc::WEXITSTATUS(status), usage.ru_maxrss)
+}
+
+#[test]
+fn replay_streams_the_input_so_memory_does_not_grow_with_the_file() {
+    let dir = common::temp_dir("replay_rss");
+    let (small, big) = (dir.join("small.mcap"), dir.join("big.mcap"));
+    for (path, frames) in [(&small, "150"), (&big, "1500")] {
+        let args = ["synth", "--out", s(path), "--frames", frames, "--images"];
+        let (code, _, err) = kpe(&args);
+        assert_eq!(code, 0, "{err}");
+    }
+    let big_len = std::fs::metadata(&big).expect("big").len() as i64;
+    let out = dir.join("out.mcap");
+    let crops = ["--ros-args", "-p", "crops.enabled:=true"];
+    let mut rss = Vec::new();
+    for path in [&small, &big] {
+        let mut args = vec!["replay", s(path), "--out", s(&out)];
+        args.extend(crops);
+        let (code, kib) = peak_rss_kib(&args);
+        assert_eq!(code, 0);
+        rss.push(kib);
+    }
+    // Ten times the input, about the same memory; and well under the input's size.
+    assert!(big_len > 50 << 20, "input of {big_len} bytes");
+    assert!(
+        rss[1] * 1024 < big_len / 2,
+        "peak {} KiB for {big_len} bytes",
+        rss[1]
+    );
+    assert!(rss[1] < rss[0] + 8 * 1024, "peak {rss:?} KiB (small, big)");
+}
