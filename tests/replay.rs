@@ -514,6 +514,7 @@ fn replay_with_crops_fills_them_and_counts_frames_without_images() {
 }
 
 /// Peak resident memory of one `kpe_node` run, in KiB (from `wait4`'s rusage), and its code.
+#[allow(clippy::zombie_processes)] // reaped by wait4, which std's `wait` cannot replace here
 fn peak_rss_kib(args: &[&str]) -> (i32, i64) {
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_kpe_node"))
         .args(args)
