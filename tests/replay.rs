@@ -105,7 +105,12 @@ fn replay_matches_reference_in_both_python_decoders() {
 
 /// A log with the given messages: `(topic, type, log time, payload)`.
 fn write_log(path: &Path, msgs: &[(&str, &str, u64, Vec<u8>)]) {
-    let mut w = Ros2McapWriter::create(path).expect("create");
+    write_log_chunked(path, msgs, None)
+}
+
+/// As [`write_log`], with chunks of `chunk_size` bytes (`Some(1)`: one message per chunk).
+fn write_log_chunked(path: &Path, msgs: &[(&str, &str, u64, Vec<u8>)], chunk_size: Option<u64>) {
+    let mut w = Ros2McapWriter::create_with_chunk_size(path, chunk_size).expect("create");
     let mut ids = std::collections::BTreeMap::new();
     for (topic, ty, t, data) in msgs {
         let id = *ids.entry(topic.to_string()).or_insert_with(|| {
@@ -254,7 +259,8 @@ fn a_record_over_limits_max_message_bytes_stops_reading_with_the_reason() {
     for i in 3..6 {
         msgs.extend(frame_msgs(i, &good_info()));
     }
-    write_log(&inp, &msgs);
+    // One message per chunk, so that the big record's chunk holds nothing else.
+    write_log_chunked(&inp, &msgs, Some(1));
     let out = dir.join("out.mcap");
 
     // The default limit (256 MiB) reads everything.
@@ -513,21 +519,32 @@ fn replay_with_crops_fills_them_and_counts_frames_without_images() {
     );
 }
 
-/// Peak resident memory of one `kpe_node` run, in KiB (from `wait4`'s rusage), and its code.
-#[allow(clippy::zombie_processes)] // reaped by wait4, which std's `wait` cannot replace here
+/// Peak resident memory of one `kpe_node` run, in KiB, and its exit code. Read from the
+/// child's own `VmHWM` while it runs: `wait4`'s `ru_maxrss` would also count pages the child
+/// shared with this (large, multi-threaded) test process between fork and exec.
 fn peak_rss_kib(args: &[&str]) -> (i32, i64) {
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kpe_node"))
         .args(args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .expect("spawn");
-    let mut status = 0;
-    // SAFETY: rusage is plain data, and wait4 writes it only for the child waited for.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
-    assert_eq!(pid, child.id() as i32, "wait4");
-    (libc::WEXITSTATUS(status), usage.ru_maxrss)
+    let status_path = format!("/proc/{}/status", child.id());
+    let mut peak = 0i64;
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            return (status.code().unwrap_or(-1), peak);
+        }
+        let hwm = std::fs::read_to_string(&status_path)
+            .ok()
+            .and_then(|t| {
+                let line = t.lines().find(|l| l.starts_with("VmHWM:"))?.to_string();
+                line.split_whitespace().nth(1)?.parse::<i64>().ok()
+            })
+            .unwrap_or(0);
+        peak = peak.max(hwm);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
 }
 
 #[test]
@@ -551,6 +568,7 @@ fn replay_streams_the_input_so_memory_does_not_grow_with_the_file() {
         rss.push(kib);
     }
     // Ten times the input, about the same memory; and well under the input's size.
+    assert!(rss.iter().all(|&kib| kib > 4096), "peak {rss:?} KiB");
     assert!(big_len > 50 << 20, "input of {big_len} bytes");
     assert!(
         rss[1] * 1024 < big_len / 2,

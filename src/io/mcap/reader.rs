@@ -298,38 +298,59 @@ fn record_fits(op: u8, body: &[u8]) -> bool {
     check().is_some()
 }
 
-/// The messages of one MCAP file in file order, read with the mcap crate's sans-I/O reader
-/// from any `Read` and a record-length limit (`limits.max_message_bytes`), every record checked
-/// by [`record_fits`] before it is parsed. Memory is a few times the largest record, whatever
-/// the file's size. The end magic is not required: a file cut short yields what precedes the
-/// damage, then one error. (Written on the sans-I/O layer because the crate's `MessageStream`
-/// sets no length limit inside chunks: fuzzing found a 4 EiB request.)
+/// The messages of one MCAP file in file order. Top-level records come from the mcap crate's
+/// sans-I/O reader, fed from any `Read`, with a record-length limit (`limits.max_message_bytes`);
+/// chunks are unpacked here. Every record is checked by [`record_fits`] before it is parsed.
+/// Memory is a few times the largest record or chunk, whatever the file's size. The end magic
+/// is not required: a file cut short yields what precedes the damage, then one error.
+///
+/// Why not the crate's own readers: `MessageStream` sets no length limit inside chunks (fuzzing
+/// found a 4 EiB request), and the sans-I/O reader's walk through an uncompressed chunk
+/// subtracts a record's length from the chunk's without checking it (fuzzing found the
+/// overflow panic in a debug build; a release build wraps and reads past the chunk).
 pub struct BoundedMessages<'a> {
     reader: mcap::sans_io::LinearReader,
     channels: mcap::read::ChannelAccumulator<'static>,
     source: Box<dyn Read + 'a>,
     limit: usize,
+    /// The records of the chunk being read, and where the next one starts.
+    chunk: Vec<u8>,
+    chunk_pos: usize,
     done: bool,
+}
+
+/// What one record contributed.
+enum Step {
+    Message(mcap::Message<'static>),
+    Chunk,
+    Continue,
+    End,
 }
 
 impl<'a> BoundedMessages<'a> {
     pub fn new(source: impl Read + 'a, max_record_bytes: usize) -> Self {
         let options = mcap::sans_io::LinearReaderOptions::default()
             .with_skip_end_magic(true)
-            .with_emit_chunks(false)
+            .with_emit_chunks(true)
             .with_record_length_limit(max_record_bytes);
         Self {
             reader: mcap::sans_io::LinearReader::new_with_options(options),
             channels: mcap::read::ChannelAccumulator::default(),
             source: Box::new(source),
             limit: max_record_bytes,
+            chunk: Vec::new(),
+            chunk_pos: 0,
             done: false,
         }
     }
 
-    fn fail(&mut self, e: mcap::McapError) -> Option<Result<mcap::Message<'static>, RecordError>> {
+    fn fail(&mut self, e: RecordError) -> Option<Result<mcap::Message<'static>, RecordError>> {
         self.done = true;
-        Some(Err(match e {
+        Some(Err(e))
+    }
+
+    fn mcap_error(&self, e: mcap::McapError) -> RecordError {
+        match e {
             mcap::McapError::RecordTooLarge { len, .. } | mcap::McapError::ChunkTooLarge(len) => {
                 RecordError::TooLarge {
                     len,
@@ -337,7 +358,7 @@ impl<'a> BoundedMessages<'a> {
                 }
             }
             e => RecordError::Mcap(e),
-        }))
+        }
     }
 
     /// Fills up to `need` bytes of the reader's buffer from the source; 0 at the end.
@@ -350,76 +371,267 @@ impl<'a> BoundedMessages<'a> {
             }
         }
     }
+
+    /// The next record inside the current chunk, as `(opcode, body)`.
+    fn next_in_chunk(&mut self) -> Option<Result<(u8, std::ops::Range<usize>), RecordError>> {
+        let rest = self.chunk.get(self.chunk_pos..).filter(|r| !r.is_empty())?;
+        let bad = || Err(RecordError::Mcap(mcap::McapError::UnexpectedEoc));
+        let (Some(&opcode), Some(len)) = (rest.first(), rest.get(1..9)) else {
+            return Some(bad());
+        };
+        let len = u64::from_le_bytes(len.try_into().unwrap_or([0xff; 8]));
+        let start = self.chunk_pos + 9;
+        let end = match usize::try_from(len).ok().and_then(|l| start.checked_add(l)) {
+            Some(end) if end <= self.chunk.len() => end,
+            _ => return Some(bad()),
+        };
+        self.chunk_pos = end;
+        Some(Ok((opcode, start..end)))
+    }
+}
+
+/// The records of a chunk (its body as the reader gave it), decompressed into `out` and
+/// checked against the chunk's declared size and CRC. Sizes are checked against `limit`
+/// before anything is allocated.
+fn unpack_chunk(body: &[u8], limit: usize, out: &mut Vec<u8>) -> Result<(), RecordError> {
+    let Ok(mcap::records::Record::Chunk { header, data }) =
+        mcap::parse_record(mcap::records::op::CHUNK, body)
+    else {
+        return Err(RecordError::Mcap(mcap::McapError::UnexpectedEoc));
+    };
+    let size = header.uncompressed_size;
+    let size = match usize::try_from(size) {
+        Ok(n) if n <= limit => n,
+        _ => return Err(RecordError::TooLarge { len: size, limit }),
+    };
+    out.clear();
+    match header.compression.as_str() {
+        "" => out.extend_from_slice(&data),
+        "zstd" => {
+            *out = zstd::bulk::decompress(&data, size).map_err(mcap::McapError::Io)?;
+        }
+        "lz4" => {
+            let decoder = lz4::Decoder::new(&data[..]).map_err(mcap::McapError::Io)?;
+            decoder
+                .take(size as u64 + 1)
+                .read_to_end(out)
+                .map_err(mcap::McapError::Io)?;
+        }
+        other => {
+            return Err(RecordError::Mcap(mcap::McapError::UnsupportedCompression(
+                other.to_string(),
+            )));
+        }
+    }
+    if out.len() != size {
+        return Err(RecordError::Mcap(mcap::McapError::UnexpectedEoc));
+    }
+    if header.uncompressed_crc != 0 {
+        let calculated = crc32fast::hash(out);
+        if calculated != header.uncompressed_crc {
+            return Err(RecordError::Mcap(mcap::McapError::BadChunkCrc {
+                saved: header.uncompressed_crc,
+                calculated,
+            }));
+        }
+    }
+    Ok(())
+}
+
+/// One record's effect on the channel table: a message, a chunk to unpack, or nothing.
+fn step(
+    channels: &mut mcap::read::ChannelAccumulator<'static>,
+    opcode: u8,
+    data: &[u8],
+) -> Result<Step, RecordError> {
+    use mcap::records::{Record, op};
+    use std::borrow::Cow;
+    match opcode {
+        op::SCHEMA | op::CHANNEL | op::MESSAGE => {}
+        op::CHUNK => return Ok(Step::Chunk),
+        // Messages end at the data section; the summary only repeats what came before.
+        op::DATA_END => return Ok(Step::End),
+        _ => return Ok(Step::Continue),
+    }
+    if !record_fits(opcode, data) {
+        return Err(RecordError::Mcap(mcap::McapError::UnexpectedEof));
+    }
+    match mcap::parse_record(opcode, data)? {
+        Record::Schema { header, data } => {
+            channels.add_schema(header, Cow::Owned(data.into_owned()))?;
+        }
+        Record::Channel(chan) => channels.add_channel(chan)?,
+        Record::Message { header, data } => {
+            let Some(channel) = channels.get(header.channel_id) else {
+                return Err(RecordError::Mcap(mcap::McapError::UnknownChannel(
+                    header.sequence,
+                    header.channel_id,
+                )));
+            };
+            return Ok(Step::Message(mcap::Message {
+                channel,
+                sequence: header.sequence,
+                log_time: header.log_time,
+                publish_time: header.publish_time,
+                data: Cow::Owned(data.into_owned()),
+            }));
+        }
+        _ => {}
+    }
+    Ok(Step::Continue)
 }
 
 impl Iterator for BoundedMessages<'_> {
     type Item = Result<mcap::Message<'static>, RecordError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        use mcap::records::{Record, op};
         use mcap::sans_io::LinearReadEvent;
-        use std::borrow::Cow;
         if self.done {
             return None;
         }
         loop {
+            // Records of the current chunk first.
+            match self.next_in_chunk() {
+                Some(Err(e)) => return self.fail(e),
+                Some(Ok((opcode, range))) => {
+                    if opcode == mcap::records::op::CHUNK {
+                        // A chunk inside a chunk is not MCAP.
+                        return self.fail(RecordError::Mcap(mcap::McapError::UnexpectedEoc));
+                    }
+                    match step(&mut self.channels, opcode, &self.chunk[range]) {
+                        Ok(Step::Message(m)) => return Some(Ok(m)),
+                        Ok(Step::End) => {
+                            self.done = true;
+                            return None;
+                        }
+                        Ok(_) => continue,
+                        Err(e) => return self.fail(e),
+                    }
+                }
+                None => {}
+            }
             let event = match self.reader.next_event()? {
                 Ok(ev) => ev,
-                Err(e) => return self.fail(e),
+                Err(e) => {
+                    let e = self.mcap_error(e);
+                    return self.fail(e);
+                }
             };
             let (opcode, data) = match event {
                 LinearReadEvent::ReadRequest(need) => {
                     match self.fill(need) {
                         Ok(n) => self.reader.notify_read(n),
-                        Err(e) => return self.fail(mcap::McapError::Io(e)),
+                        Err(e) => return self.fail(RecordError::Mcap(mcap::McapError::Io(e))),
                     }
                     continue;
                 }
                 LinearReadEvent::Record { opcode, data } => (opcode, data),
             };
-            match opcode {
-                op::SCHEMA | op::CHANNEL | op::MESSAGE => {}
-                // Messages end at the data section; the summary only repeats what came before.
-                op::DATA_END => {
+            let result = match step(&mut self.channels, opcode, data) {
+                Ok(Step::Chunk) => {
+                    self.chunk_pos = 0;
+                    unpack_chunk(data, self.limit, &mut self.chunk).map(|()| Step::Continue)
+                }
+                r => r,
+            };
+            match result {
+                Ok(Step::Message(m)) => return Some(Ok(m)),
+                Ok(Step::End) => {
                     self.done = true;
                     return None;
                 }
-                _ => continue,
-            }
-            if !record_fits(opcode, data) {
-                let e = mcap::McapError::UnexpectedEof;
-                return self.fail(e);
-            }
-            let record = match mcap::parse_record(opcode, data) {
-                Ok(r) => r.into_owned(),
+                Ok(_) => continue,
                 Err(e) => return self.fail(e),
-            };
-            let added = match record {
-                Record::Schema { header, data } => self
-                    .channels
-                    .add_schema(header, Cow::Owned(data.into_owned()))
-                    .map(|_| ()),
-                Record::Channel(chan) => self.channels.add_channel(chan),
-                Record::Message { header, data } => {
-                    let Some(channel) = self.channels.get(header.channel_id) else {
-                        return self.fail(mcap::McapError::UnknownChannel(
-                            header.sequence,
-                            header.channel_id,
-                        ));
-                    };
-                    return Some(Ok(mcap::Message {
-                        channel,
-                        sequence: header.sequence,
-                        log_time: header.log_time,
-                        publish_time: header.publish_time,
-                        data: Cow::Owned(data.into_owned()),
-                    }));
-                }
-                _ => Ok(()),
-            };
-            if let Err(e) = added {
-                return self.fail(e);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::borrow::Cow;
+    use std::collections::BTreeMap;
+
+    /// A log of `n` messages on two channels, written by the mcap crate with `compression`
+    /// and small chunks (so that there are many).
+    fn log(compression: Option<mcap::Compression>, n: u32) -> Vec<u8> {
+        let mut out = std::io::Cursor::new(Vec::new());
+        let mut w = mcap::WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(2048))
+            .create(&mut out)
+            .expect("writer");
+        let schema = w.add_schema("s", "ros2msg", b"int32 x").expect("schema");
+        let a = w
+            .add_channel(schema, "/a", "cdr", &BTreeMap::new())
+            .expect("channel");
+        let b = w
+            .add_channel(schema, "/b", "cdr", &BTreeMap::new())
+            .expect("channel");
+        for i in 0..n {
+            let header = mcap::records::MessageHeader {
+                channel_id: if i.is_multiple_of(3) { b } else { a },
+                sequence: i,
+                log_time: u64::from(i) * 10,
+                publish_time: u64::from(i) * 10,
+            };
+            let data: Vec<u8> = (0..(i % 97) * 7).map(|k| (k ^ i) as u8).collect();
+            w.write_to_known_channel(&header, &data).expect("write");
+        }
+        w.finish().expect("finish");
+        drop(w);
+        out.into_inner()
+    }
+
+    #[test]
+    fn reads_every_message_of_every_compression() {
+        for compression in [
+            None,
+            Some(mcap::Compression::Zstd),
+            Some(mcap::Compression::Lz4),
+        ] {
+            let bytes = log(compression, 500);
+            let got: Vec<_> = BoundedMessages::new(&bytes[..], 1 << 20)
+                .map(|m| m.expect("message"))
+                .collect();
+            assert_eq!(got.len(), 500, "{compression:?}");
+            for (i, m) in got.iter().enumerate() {
+                let i = i as u32;
+                assert_eq!((m.sequence, m.log_time), (i, u64::from(i) * 10));
+                assert_eq!(
+                    m.channel.topic,
+                    if i.is_multiple_of(3) { "/b" } else { "/a" }
+                );
+                let want: Vec<u8> = (0..(i % 97) * 7).map(|k| (k ^ i) as u8).collect();
+                assert_eq!(m.data, Cow::from(want));
+            }
+        }
+    }
+
+    #[test]
+    fn a_chunk_larger_than_the_limit_or_damaged_stops_with_a_reason() {
+        let bytes = log(Some(mcap::Compression::Zstd), 500);
+        // Chunks hold about 2 KiB uncompressed: a 1 KiB limit refuses the first one.
+        let mut it = BoundedMessages::new(&bytes[..], 1024);
+        let e = it.next().expect("item").expect_err("too large");
+        assert!(
+            matches!(e, RecordError::TooLarge { limit: 1024, .. }),
+            "{e}"
+        );
+        assert!(it.next().is_none());
+
+        // A record inside an uncompressed chunk claiming more bytes than the chunk holds, but
+        // fewer than the limit (the case fuzzing found).
+        let mut bytes = log(None, 50);
+        let at = bytes
+            .windows(9)
+            .position(|w| w[0] == mcap::records::op::MESSAGE && w[1..9] == 22u64.to_le_bytes())
+            .expect("a message record with an empty payload");
+        bytes[at + 1..at + 9].copy_from_slice(&100_000u64.to_le_bytes());
+        let got: Vec<_> = BoundedMessages::new(&bytes[..], 1 << 20).collect();
+        let (ok, err): (Vec<_>, Vec<_>) = got.into_iter().partition(Result::is_ok);
+        assert_eq!(err.len(), 1);
+        assert!(ok.is_empty(), "the damaged record is the first message");
     }
 }
