@@ -2,6 +2,8 @@
 # Runs one fuzz target for SECONDS (at nice 19, so builds and tests keep priority), stamping
 # every libFuzzer line with the seconds elapsed, and reports when coverage last grew. A target
 # counts as plateaued when no new coverage was found during the last quarter of the run.
+# Built with -O -a: optimised, with debug assertions and overflow checks, so that an integer
+# overflow (in kpe_node or a dependency) is a crash here rather than a silent wrap.
 #   fuzz/run_plateau.sh TARGET SECONDS [TAG]   (log: fuzz/logs/TARGET.plateau[.TAG].log)
 set -u
 cd "$(dirname "$0")/.."
@@ -17,7 +19,7 @@ case "$target" in
 esac
 [ -f "fuzz/logs/$target.dict" ] && dict=(-dict="fuzz/logs/$target.dict")
 start=$(date +%s)
-nice -n 19 cargo fuzz run -O "$target" -- -max_total_time="$secs" -max_len=65536 \
+nice -n 19 cargo fuzz run -O -a "$target" -- -max_total_time="$secs" -max_len=65536 \
   -print_final_stats=1 "${dict[@]}" 2>&1 | while IFS= read -r line; do
     printf '%d %s\n' "$(( $(date +%s) - start ))" "$line"
   done >"$log"
