@@ -2,9 +2,41 @@
 //! (`fuzz/artifacts/<target>/`, fixed since) — through the same entry points cargo fuzz
 //! runs (`kpe_node::fuzzing`), so a regression fails CI on stable Rust.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::PathBuf;
 
 use kpe_node::fuzzing;
+
+/// The largest single allocation any input may cause. The fuzzers run with libFuzzer's
+/// malloc limit (the RSS limit, 2 GiB); here, on a machine that commits memory lazily, a huge
+/// `reserve` would pass unnoticed, so every request is watched instead.
+const MAX_ALLOCATION: usize = 512 << 20;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+/// The system allocator, noting the largest request made on each thread.
+struct Watching;
+
+// SAFETY: every call is passed to the system allocator unchanged.
+unsafe impl GlobalAlloc for Watching {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = LARGEST.try_with(|l| l.set(l.get().max(layout.size())));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = LARGEST.try_with(|l| l.set(l.get().max(new_size)));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Watching = Watching;
 
 fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz");
@@ -29,9 +61,16 @@ fn replay(target: &str, f: fn(&[u8])) {
     let all = inputs(target);
     assert!(!all.is_empty(), "no corpus for {target}");
     for (path, bytes) in &all {
+        LARGEST.with(|l| l.set(0));
         // A panic here names the input that caused it.
         let r = std::panic::catch_unwind(|| f(bytes));
         assert!(r.is_ok(), "{target} panics on {}", path.display());
+        let largest = LARGEST.with(Cell::get);
+        assert!(
+            largest <= MAX_ALLOCATION,
+            "{target} allocates {largest} bytes at once on {}",
+            path.display()
+        );
     }
 }
 

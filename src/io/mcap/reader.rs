@@ -265,9 +265,10 @@ fn take_prefixed<'a>(b: &mut &'a [u8]) -> Option<&'a [u8]> {
     Some(field)
 }
 
-/// Whether every length inside a Schema, Channel or Message record fits in the record. The
-/// mcap crate's parser reserves a string's declared length before reading it (fuzzing found a
-/// 4 GiB request from a 300-byte record), so lengths are checked here first.
+/// Whether every length inside a Schema, Channel, Message or Chunk record fits in the record.
+/// The mcap crate's parser reserves a string's declared length before reading it (fuzzing found
+/// 4 GiB requests from a 300-byte schema record and from a chunk's compression name), so
+/// lengths are checked here first.
 fn record_fits(op: u8, body: &[u8]) -> bool {
     use mcap::records::op;
     let check = || -> Option<()> {
@@ -290,6 +291,11 @@ fn record_fits(op: u8, body: &[u8]) -> bool {
             }
             op::MESSAGE => {
                 body.get(..22)?;
+            }
+            op::CHUNK => {
+                let mut b = body.get(28..)?; // start, end, uncompressed size, crc
+                take_prefixed(&mut b)?; // compression
+                b.get(..8)?; // compressed size
             }
             _ => {}
         }
@@ -447,14 +453,16 @@ fn step(
     use mcap::records::{Record, op};
     use std::borrow::Cow;
     match opcode {
-        op::SCHEMA | op::CHANNEL | op::MESSAGE => {}
-        op::CHUNK => return Ok(Step::Chunk),
+        op::SCHEMA | op::CHANNEL | op::MESSAGE | op::CHUNK => {}
         // Messages end at the data section; the summary only repeats what came before.
         op::DATA_END => return Ok(Step::End),
         _ => return Ok(Step::Continue),
     }
     if !record_fits(opcode, data) {
         return Err(RecordError::Mcap(mcap::McapError::UnexpectedEof));
+    }
+    if opcode == op::CHUNK {
+        return Ok(Step::Chunk);
     }
     match mcap::parse_record(opcode, data)? {
         Record::Schema { header, data } => {
