@@ -60,11 +60,16 @@ fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
 fn replay(target: &str, f: fn(&[u8])) {
     let all = inputs(target);
     assert!(!all.is_empty(), "no corpus for {target}");
+    let mut slowest = (std::time::Duration::ZERO, PathBuf::new());
     for (path, bytes) in &all {
         LARGEST.with(|l| l.set(0));
+        let start = std::time::Instant::now();
         // A panic here names the input that caused it.
         let r = std::panic::catch_unwind(|| f(bytes));
         assert!(r.is_ok(), "{target} panics on {}", path.display());
+        if start.elapsed() > slowest.0 {
+            slowest = (start.elapsed(), path.clone());
+        }
         let largest = LARGEST.with(Cell::get);
         assert!(
             largest <= MAX_ALLOCATION,
@@ -72,6 +77,12 @@ fn replay(target: &str, f: fn(&[u8])) {
             path.display()
         );
     }
+    eprintln!(
+        "{target}: {} inputs, slowest {:?} ({})",
+        all.len(),
+        slowest.0,
+        slowest.1.display()
+    );
 }
 
 #[test]

@@ -135,6 +135,23 @@ struct GuessTable {
     points: Vec<[f64; 2]>,
 }
 
+/// `info` with subnormal numbers in K, D, R and P set to zero. No real calibration holds one,
+/// but arithmetic on them is about a hundred times slower on x86: fuzzing found a CameraInfo
+/// with a 2.5e-321 coefficient that took minutes to build a model from.
+fn flush_subnormals(info: &CameraInfo) -> CameraInfo {
+    let flush = |v: &mut f64| {
+        if v.is_subnormal() {
+            *v = 0.0;
+        }
+    };
+    let mut out = info.clone();
+    out.k.iter_mut().for_each(flush);
+    out.d.iter_mut().for_each(flush);
+    out.r.iter_mut().for_each(flush);
+    out.p.iter_mut().for_each(flush);
+    out
+}
+
 impl CameraModel {
     /// Validates `info` and builds the model. `rectified` selects the P path (no distortion).
     pub fn new(
@@ -142,6 +159,8 @@ impl CameraModel {
         lens: LensMode,
         rectified: bool,
     ) -> Result<Self, CalibrationError> {
+        let flushed = flush_subnormals(info);
+        let info = &flushed;
         let bx = f64::from(info.binning_x.max(1));
         let by = f64::from(info.binning_y.max(1));
         let roi = &info.roi;
@@ -465,5 +484,23 @@ impl CameraModel {
     }
     pub fn distortion_kind(&self) -> &Distortion {
         &self.distortion
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn subnormal_calibration_numbers_are_flushed_to_zero() {
+        let mut info = crate::msgs::sensor_msgs::CameraInfo {
+            d: vec![-0.1, 0.01, 2.53e-321, -1e-310, 1e-300],
+            ..Default::default()
+        };
+        info.k = [500.0, 1e-312, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0];
+        info.p[3] = -4e-320;
+        info.r[8] = 1.0;
+        let f = super::flush_subnormals(&info);
+        assert_eq!(f.d, vec![-0.1, 0.01, 0.0, 0.0, 1e-300]);
+        assert_eq!(f.k, [500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0]);
+        assert_eq!((f.p[3], f.r[8]), (0.0, 1.0));
     }
 }
