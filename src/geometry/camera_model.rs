@@ -44,6 +44,10 @@ pub enum CalibrationError {
     #[error("distortion coefficient D[{index}] is not finite")]
     NonFiniteDistortion { index: usize },
     #[error(
+        "distortion coefficient D[{index}] = {value:e} is beyond ±{MAX_DISTORTION_COEFFICIENT:e}"
+    )]
+    DistortionOutOfRange { index: usize, value: f64 },
+    #[error(
         "unknown distortion model {0:?} (expected plumb_bob, rational_polynomial or equidistant)"
     )]
     UnknownModel(String),
@@ -107,6 +111,10 @@ impl RayRows {
 /// method: close enough that one Newton step reaches ~1e-12, so the vectorised dense path
 /// usually needs just one.
 const MIN_GUESS_STRIDE: f64 = 4.0;
+/// The largest distortion coefficient accepted. Real lenses stay within a few hundred even in
+/// the rational model; fuzzing found that coefficients near 1e280 make every undistortion
+/// crawl through subnormal and overflowing arithmetic (a model took 53 s to build).
+pub const MAX_DISTORTION_COEFFICIENT: f64 = 1e6;
 /// Largest table (16 bytes a node): 4 MiB, about 40 ms to build once per calibration.
 const MAX_GUESS_NODES: f64 = 262_144.0;
 
@@ -216,6 +224,10 @@ impl CameraModel {
         let d = &info.d;
         if let Some(index) = d.iter().position(|v| !v.is_finite()) {
             return Err(CalibrationError::NonFiniteDistortion { index });
+        }
+        if let Some(index) = d.iter().position(|v| v.abs() > MAX_DISTORTION_COEFFICIENT) {
+            let value = d[index];
+            return Err(CalibrationError::DistortionOutOfRange { index, value });
         }
         let name = info.distortion_model.as_str();
         let (expected, ok): (&'static str, bool) = match name {
@@ -502,5 +514,32 @@ mod tests {
         assert_eq!(f.d, vec![-0.1, 0.01, 0.0, 0.0, 1e-300]);
         assert_eq!(f.k, [500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0]);
         assert_eq!((f.p[3], f.r[8]), (0.0, 1.0));
+    }
+}
+
+#[cfg(test)]
+mod range_tests {
+    use super::*;
+
+    #[test]
+    fn absurd_distortion_coefficients_are_a_bad_calibration() {
+        let mut info = CameraInfo {
+            width: 640,
+            height: 480,
+            distortion_model: "plumb_bob".into(),
+            d: vec![-0.2, 0.05, 0.0, 0.0, 0.0],
+            k: [500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0],
+            ..Default::default()
+        };
+        assert!(CameraModel::new(&info, LensMode::Auto, false).is_ok());
+        info.d[1] = 4.5e279;
+        let e = CameraModel::new(&info, LensMode::Auto, false).err();
+        assert!(
+            matches!(
+                e,
+                Some(CalibrationError::DistortionOutOfRange { index: 1, .. })
+            ),
+            "{e:?}"
+        );
     }
 }
