@@ -225,8 +225,11 @@ impl CameraModel {
         if let Some(index) = d.iter().position(|v| !v.is_finite()) {
             return Err(CalibrationError::NonFiniteDistortion { index });
         }
-        if let Some(index) = d.iter().position(|v| v.abs() > MAX_DISTORTION_COEFFICIENT) {
-            let value = d[index];
+        if let Some((index, &value)) = d
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.abs() > MAX_DISTORTION_COEFFICIENT)
+        {
             return Err(CalibrationError::DistortionOutOfRange { index, value });
         }
         let name = info.distortion_model.as_str();

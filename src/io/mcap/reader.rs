@@ -498,49 +498,45 @@ impl Iterator for BoundedMessages<'_> {
             return None;
         }
         loop {
-            // Records of the current chunk first.
-            match self.next_in_chunk() {
-                Some(Err(e)) => return self.fail(e),
-                Some(Ok((opcode, range))) => {
-                    if opcode == mcap::records::op::CHUNK {
-                        // A chunk inside a chunk is not MCAP.
-                        return self.fail(RecordError::Mcap(mcap::McapError::UnexpectedEoc));
-                    }
-                    match step(&mut self.channels, opcode, &self.chunk[range]) {
-                        Ok(Step::Message(m)) => return Some(Ok(m)),
-                        Ok(Step::End) => {
-                            self.done = true;
-                            return None;
+            // Records of the current chunk first, then the file's next top-level record.
+            let result = match self.next_in_chunk() {
+                Some(Err(e)) => Err(e),
+                // A chunk inside a chunk is not MCAP.
+                Some(Ok((mcap::records::op::CHUNK, _))) => {
+                    Err(RecordError::Mcap(mcap::McapError::UnexpectedEoc))
+                }
+                Some(Ok((opcode, range))) => match self.chunk.get(range) {
+                    Some(data) => step(&mut self.channels, opcode, data),
+                    None => Err(RecordError::Mcap(mcap::McapError::UnexpectedEoc)),
+                },
+                None => {
+                    let event = match self.reader.next_event()? {
+                        Ok(ev) => ev,
+                        Err(e) => {
+                            let e = self.mcap_error(e);
+                            return self.fail(e);
                         }
-                        Ok(_) => continue,
-                        Err(e) => return self.fail(e),
+                    };
+                    let (opcode, data) = match event {
+                        LinearReadEvent::ReadRequest(need) => {
+                            match self.fill(need) {
+                                Ok(n) => self.reader.notify_read(n),
+                                Err(e) => {
+                                    return self.fail(RecordError::Mcap(mcap::McapError::Io(e)));
+                                }
+                            }
+                            continue;
+                        }
+                        LinearReadEvent::Record { opcode, data } => (opcode, data),
+                    };
+                    match step(&mut self.channels, opcode, data) {
+                        Ok(Step::Chunk) => {
+                            self.chunk_pos = 0;
+                            unpack_chunk(data, self.limit, &mut self.chunk).map(|()| Step::Continue)
+                        }
+                        r => r,
                     }
                 }
-                None => {}
-            }
-            let event = match self.reader.next_event()? {
-                Ok(ev) => ev,
-                Err(e) => {
-                    let e = self.mcap_error(e);
-                    return self.fail(e);
-                }
-            };
-            let (opcode, data) = match event {
-                LinearReadEvent::ReadRequest(need) => {
-                    match self.fill(need) {
-                        Ok(n) => self.reader.notify_read(n),
-                        Err(e) => return self.fail(RecordError::Mcap(mcap::McapError::Io(e))),
-                    }
-                    continue;
-                }
-                LinearReadEvent::Record { opcode, data } => (opcode, data),
-            };
-            let result = match step(&mut self.channels, opcode, data) {
-                Ok(Step::Chunk) => {
-                    self.chunk_pos = 0;
-                    unpack_chunk(data, self.limit, &mut self.chunk).map(|()| Step::Continue)
-                }
-                r => r,
             };
             match result {
                 Ok(Step::Message(m)) => return Some(Ok(m)),
@@ -548,7 +544,7 @@ impl Iterator for BoundedMessages<'_> {
                     self.done = true;
                     return None;
                 }
-                Ok(_) => continue,
+                Ok(Step::Chunk | Step::Continue) => continue,
                 Err(e) => return self.fail(e),
             }
         }
