@@ -5,7 +5,7 @@
 #   benches/node_soak.sh [SECONDS]
 set -eu
 root="$(cd "$(dirname "$0")/.." && pwd)"
-export KPE="${KPE:-$root/target/release/kpe_node}" PY="${PY:-$root/.venv/bin/python}" SECS="${1:-600}"
+export KPE="${KPE:-$root/target/release/kpe_node}" PY="${PY:-$root/target/tmp/python-peers/bin/python}" SECS="${1:-600}"
 exec bash "$root/tests/scripts/netns.sh" bash -c '
 set -u
 peer="'"$root"'/tests/peers/dds_peer.py"

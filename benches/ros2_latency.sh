@@ -1,19 +1,19 @@
 #!/bin/bash
 # ROS 2 latency: detections published by a Cyclone DDS peer -> encodings received back, for
-# 20 boxes sparse, against the same round trip through `kpe_node relay` (decode, re-encode,
+# 20 boxes sparse, against the same round trip through `kpe_bench relay` (decode, re-encode,
 # publish; no KPE), measured in the same run, alternately. Runs in a private network
 # namespace with loopback alone.
 #
-#   benches/ros2_latency.sh [N]     (after cargo build --release; PY defaults to .venv)
+#   benches/ros2_latency.sh [N]     (after cargo build --release and one cargo test run, which makes the Python venv)
 set -eu
 root="$(cd "$(dirname "$0")/.." && pwd)"
-export KPE="${KPE:-$root/target/release/kpe_node}" PY="${PY:-$root/.venv/bin/python}" N="${1:-500}"
+export KPE="${KPE:-$root/target/release/kpe_node}" BENCH="${BENCH:-$root/target/release/kpe_bench}" PY="${PY:-$root/target/tmp/python-peers/bin/python}" N="${1:-500}"
 exec bash "$root/tests/scripts/netns.sh" bash -c '
 set -eu
 peer="'"$root"'/tests/peers/dds_peer.py"
 "$KPE" run --ros-args -p qos.input:=reliable >/dev/null 2>&1 &
 node=$!
-"$KPE" relay >/dev/null 2>&1 &
+"$BENCH" relay >/dev/null 2>&1 &
 relay=$!
 sleep 1
 for round in 1 2 3; do

@@ -30,7 +30,7 @@ pub fn cdr_inputs(data: &[u8]) {
         crops_width: 8,
         ..Parameters::default()
     };
-    let mut p = Pipeline::new(&params);
+    let mut p = Pipeline::new(&params.pipeline_config());
     // A valid camera first, so the detections (if they decode) reach the encoders.
     p.push_camera_info(fuzz_camera());
     p.push_camera_info_cdr(data);

@@ -40,48 +40,9 @@ enum Command {
         boxes: Vec<String>,
     },
     /// Replay an MCAP file or rosbag2 folder through the encoder into a new MCAP file.
-    Replay {
-        /// Input: an .mcap file or a rosbag2 folder (metadata.yaml + .mcap).
-        input: PathBuf,
-        /// Output .mcap file.
-        #[arg(long)]
-        out: PathBuf,
-        /// Where to publish what is computed besides the output file.
-        #[arg(long, value_enum, default_value_t = Publish::None)]
-        publish: Publish,
-        /// Pace playback by log time at this rate (1.0 = real time).
-        #[arg(long, conflicts_with = "fast")]
-        rate: Option<f64>,
-        /// As fast as possible (the default).
-        #[arg(long)]
-        fast: bool,
-        /// Wait this many seconds before the first message.
-        #[arg(long, default_value_t = 0.0)]
-        delay: f64,
-        /// Write only the encodings, not the input messages.
-        #[arg(long)]
-        no_passthrough: bool,
-        /// With --publish ros2|both: publish the input messages too, as `ros2 bag play` does.
-        #[arg(long)]
-        publish_inputs: bool,
-    },
+    Replay(ReplayArgs),
     /// Write a synthetic log: a camera, moving boxes, optional images.
-    Synth {
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, value_enum, default_value_t = SynthCamera::Kitti)]
-        camera: SynthCamera,
-        #[arg(long, default_value_t = 100)]
-        frames: u32,
-        /// Boxes per frame.
-        #[arg(long, default_value_t = 12)]
-        boxes: u32,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Also write rgb8 images.
-        #[arg(long)]
-        images: bool,
-    },
+    Synth(SynthArgs),
     /// Synthesize a log, replay it, print the summary and draw the encoding field.
     Demo {
         /// Where demo.mcap and encoding.png go.
@@ -92,14 +53,6 @@ enum Command {
     Inspect { file: PathBuf },
     /// Run the ROS 2 node.
     Run,
-    /// Latency-benchmark baseline: republish detections from one topic to another.
-    #[command(hide = true)]
-    Relay {
-        #[arg(long, default_value = "/detections")]
-        from: String,
-        #[arg(long, default_value = "/relay/detections")]
-        to: String,
-    },
     /// Record topics from the ROS 2 graph into an MCAP file (rosbag2-compatible).
     Record {
         #[arg(long)]
@@ -111,22 +64,57 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
-    /// Measure encoder throughput against memcpy.
+    /// Measure encoder throughput against memcpy, in the same run.
     Bench {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
-        /// Benchmark replay (3000 frames x 30 boxes) against reading alone and against Python.
-        #[arg(long, conflicts_with = "shm")]
-        replay: bool,
-        /// Benchmark shared-memory latency (frame assembled -> subscriber holds it) against
-        /// raw iceoryx2 of the same payload sizes.
-        #[arg(long)]
-        shm: bool,
-        /// Soak: this many synthetic frames through the pipeline, resident memory sampled.
-        #[arg(long, value_name = "FRAMES", conflicts_with_all = ["replay", "shm"])]
-        soak: Option<u32>,
     },
+}
+
+#[derive(clap::Args)]
+struct ReplayArgs {
+    /// Input: an .mcap file or a rosbag2 folder (metadata.yaml + .mcap).
+    input: PathBuf,
+    /// Output .mcap file.
+    #[arg(long)]
+    out: PathBuf,
+    /// Where to publish what is computed besides the output file.
+    #[arg(long, value_enum, default_value_t = Publish::None)]
+    publish: Publish,
+    /// Pace playback by log time at this rate (1.0 = real time).
+    #[arg(long, conflicts_with = "fast")]
+    rate: Option<f64>,
+    /// As fast as possible (the default).
+    #[arg(long)]
+    fast: bool,
+    /// Wait this many seconds before the first message.
+    #[arg(long, default_value_t = 0.0)]
+    delay: f64,
+    /// Write only the encodings, not the input messages.
+    #[arg(long)]
+    no_passthrough: bool,
+    /// With --publish ros2|both: publish the input messages too, as `ros2 bag play` does.
+    #[arg(long)]
+    publish_inputs: bool,
+}
+
+#[derive(clap::Args)]
+struct SynthArgs {
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, value_enum, default_value_t = SynthCamera::Kitti)]
+    camera: SynthCamera,
+    #[arg(long, default_value_t = 100)]
+    frames: u32,
+    /// Boxes per frame.
+    #[arg(long, default_value_t = 12)]
+    boxes: u32,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Also write rgb8 images.
+    #[arg(long)]
+    images: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -137,16 +125,95 @@ enum Publish {
     None,
 }
 
+fn usage(message: &str) -> Failure {
+    Failure::Usage(anyhow::anyhow!("{message}"))
+}
+
+fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
+    let p = config::resolve_parameters(ros, &cli.params_file).map_err(Failure::usage)?;
+    let ReplayArgs {
+        input,
+        out,
+        publish,
+        rate,
+        delay,
+        no_passthrough,
+        publish_inputs,
+        ..
+    } = args;
+    if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
+        return Err(usage("--publish-inputs needs --publish ros2 or both"));
+    }
+    if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
+        return Err(usage("--rate must be a positive number"));
+    }
+    if !(delay.is_finite() && *delay >= 0.0 && *delay < 1e6) {
+        return Err(usage("--delay must be a non-negative number of seconds"));
+    }
+    let opts = commands::replay::ReplayOptions {
+        rate: *rate,
+        delay: std::time::Duration::from_secs_f64(*delay),
+        passthrough: !no_passthrough,
+        progress: true,
+        iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
+        ros2: matches!(publish, Publish::Ros2 | Publish::Both),
+        publish_inputs: *publish_inputs,
+    };
+    commands::replay::run(input, out, &p, ros, &opts)
+}
+
+fn record(
+    cli: &Cli,
+    ros: &RosArgs,
+    out: &std::path::Path,
+    topics: &[String],
+    duration: Option<f64>,
+) -> Result<(), Failure> {
+    let p = config::resolve_parameters(ros, &cli.params_file).map_err(Failure::usage)?;
+    if duration.is_some_and(|d| !(d.is_finite() && d > 0.0 && d < 1e9)) {
+        return Err(usage("--duration must be a positive number of seconds"));
+    }
+    let opts = kpe_node::io::ros2::record::RecordOptions {
+        topics: topics.to_vec(),
+        duration: duration.map(std::time::Duration::from_secs_f64),
+    };
+    let s = kpe_node::io::ros2::record::record(out, &p, ros, &opts)?;
+    let per: Vec<String> = s
+        .per_topic
+        .iter()
+        .map(|(t, n)| format!("{t} {n}"))
+        .collect();
+    println!(
+        "recorded {} messages to {} ({}); {} undecodable",
+        s.messages,
+        out.display(),
+        per.join(", "),
+        s.undecodable
+    );
+    Ok(())
+}
+
+fn synth(cli: &Cli, ros: &RosArgs, args: &SynthArgs) -> Result<(), Failure> {
+    let p = config::resolve_parameters(ros, &cli.params_file).map_err(Failure::usage)?;
+    let o = SynthOptions {
+        camera: args.camera,
+        frames: args.frames,
+        boxes: args.boxes,
+        seed: args.seed,
+        images: args.images,
+        topic_camera_info: ros.remap(&p.topic_camera_info),
+        topic_detections: ros.remap(&p.topic_detections),
+        topic_image: ros.remap(&p.topic_image),
+    };
+    commands::synth::run(&o, &args.out)
+}
+
 fn run(argv: Vec<String>) -> Result<(), Failure> {
     let (rest, ros): (Vec<String>, RosArgs) =
         config::split_ros_args(&argv).map_err(Failure::usage)?;
-    let cli = match Cli::try_parse_from(std::iter::once("kpe_node".to_string()).chain(rest)) {
-        Ok(cli) => cli,
-        Err(e) => {
-            // clap prints help/version itself and exits 0 for them, 2 for errors.
-            e.exit();
-        }
-    };
+    // clap prints help/version itself and exits 0 for them, 2 for errors.
+    let cli = Cli::try_parse_from(std::iter::once("kpe_node".to_string()).chain(rest))
+        .unwrap_or_else(|e| e.exit());
     let params = || config::resolve_parameters(&ros, &cli.params_file).map_err(Failure::usage);
     match &cli.command {
         Some(Command::Encode { camera_info, boxes }) => {
@@ -155,79 +222,12 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
                 .iter()
                 .map(|b| commands::encode::parse_box(b))
                 .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| Failure::Usage(anyhow::anyhow!(e)))?;
+                .map_err(|e| usage(&e))?;
             commands::encode::run(camera_info, &boxes, &p)
         }
-        Some(Command::Bench {
-            json,
-            soak: Some(frames),
-            ..
-        }) => commands::soak::run(*frames, *json),
-        Some(Command::Bench {
-            json, replay, shm, ..
-        }) => match (replay, shm) {
-            (true, _) => commands::bench::run_replay(*json),
-            (_, true) => commands::bench_shm::run(*json),
-            _ => commands::bench::run(*json),
-        },
-        Some(Command::Replay {
-            input,
-            out,
-            publish,
-            rate,
-            fast: _,
-            delay,
-            no_passthrough,
-            publish_inputs,
-        }) => {
-            let p = params()?;
-            if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
-                return Err(Failure::Usage(anyhow::anyhow!(
-                    "--publish-inputs needs --publish ros2 or both"
-                )));
-            }
-            if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
-                return Err(Failure::Usage(anyhow::anyhow!(
-                    "--rate must be a positive number"
-                )));
-            }
-            if !(delay.is_finite() && *delay >= 0.0 && *delay < 1e6) {
-                return Err(Failure::Usage(anyhow::anyhow!(
-                    "--delay must be a non-negative number of seconds"
-                )));
-            }
-            let opts = commands::replay::ReplayOptions {
-                rate: *rate,
-                delay: std::time::Duration::from_secs_f64(*delay),
-                passthrough: !no_passthrough,
-                progress: true,
-                iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
-                ros2: matches!(publish, Publish::Ros2 | Publish::Both),
-                publish_inputs: *publish_inputs,
-            };
-            commands::replay::run(input, out, &p, &ros, &opts)
-        }
-        Some(Command::Synth {
-            out,
-            camera,
-            frames,
-            boxes,
-            seed,
-            images,
-        }) => {
-            let p = params()?;
-            let o = SynthOptions {
-                camera: *camera,
-                frames: *frames,
-                boxes: *boxes,
-                seed: *seed,
-                images: *images,
-                topic_camera_info: ros.remap(&p.topic_camera_info),
-                topic_detections: ros.remap(&p.topic_detections),
-                topic_image: ros.remap(&p.topic_image),
-            };
-            commands::synth::run(&o, out)
-        }
+        Some(Command::Bench { json }) => commands::bench::run(*json),
+        Some(Command::Replay(args)) => replay(&cli, &ros, args),
+        Some(Command::Synth(args)) => synth(&cli, &ros, args),
         Some(Command::Demo { out }) => commands::demo::run(out),
         Some(Command::Inspect { file }) => {
             let p = params()?;
@@ -237,40 +237,8 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             out,
             topics,
             duration,
-        }) => {
-            let p = params()?;
-            if duration.is_some_and(|d| !(d.is_finite() && d > 0.0 && d < 1e9)) {
-                return Err(Failure::Usage(anyhow::anyhow!(
-                    "--duration must be a positive number of seconds"
-                )));
-            }
-            let opts = kpe_node::io::ros2::record::RecordOptions {
-                topics: topics.clone(),
-                duration: duration.map(std::time::Duration::from_secs_f64),
-            };
-            let s = kpe_node::io::ros2::record::record(out, &p, &ros, &opts)
-                .map_err(|e| Failure::Runtime(e.into()))?;
-            let per: Vec<String> = s
-                .per_topic
-                .iter()
-                .map(|(t, n)| format!("{t} {n}"))
-                .collect();
-            println!(
-                "recorded {} messages to {} ({}); {} undecodable",
-                s.messages,
-                out.display(),
-                per.join(", "),
-                s.undecodable
-            );
-            Ok(())
-        }
-        Some(Command::Relay { from, to }) => {
-            kpe_node::io::ros2::relay::run(from, to, &ros).map_err(|e| Failure::Runtime(e.into()))
-        }
-        Some(Command::Run) | None => {
-            let p = params()?;
-            kpe_node::io::ros2::run(p, &ros).map_err(|e| Failure::Runtime(e.into()))
-        }
+        }) => record(&cli, &ros, out, topics, *duration),
+        Some(Command::Run) | None => Ok(kpe_node::io::ros2::run(params()?, &ros)?),
     }
 }
 

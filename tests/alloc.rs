@@ -46,7 +46,7 @@ fn warm_pipeline_allocates_nothing_per_frame() {
     for mode in ["sparse", "dense", "both"] {
         let mut p = Parameters::default();
         p.set_from_str("mode", mode).expect("mode");
-        let mut pipe = Pipeline::new(&p);
+        let mut pipe = Pipeline::new(&p.pipeline_config());
         let mut info = common::camera_info();
         info.roi = Default::default();
         let mut buf = Vec::new();

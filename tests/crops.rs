@@ -176,7 +176,7 @@ fn pipeline_frame(
     ] {
         p.set_from_str(k, v).expect(k);
     }
-    let mut pipe = Pipeline::new(&p);
+    let mut pipe = Pipeline::new(&p.pipeline_config());
     let mut info = common::camera_info();
     info.roi = Default::default();
     (info.binning_x, info.binning_y, info.width, info.height) = (1, 1, W, H);

@@ -36,7 +36,7 @@ fn drain(p: &mut Pipeline) -> Vec<(i32, f64)> {
 
 #[test]
 fn a_new_calibration_is_used_from_the_next_frame() {
-    let mut p = Pipeline::new(&Parameters::default());
+    let mut p = Pipeline::new(&Parameters::default().pipeline_config());
     p.push_camera_info(pinhole(500.0));
     p.push_detections(dets(1), 1);
     p.push_detections(dets(2), 2);
@@ -56,7 +56,7 @@ fn a_new_calibration_is_used_from_the_next_frame() {
 
 #[test]
 fn stamps_out_of_order_or_jumping_are_counted_not_fatal() {
-    let mut p = Pipeline::new(&Parameters::default());
+    let mut p = Pipeline::new(&Parameters::default().pipeline_config());
     p.push_camera_info(pinhole(500.0));
     for s in [10, 11, 12] {
         p.push_detections(dets(s), s as u64);
@@ -87,7 +87,7 @@ fn a_burst_larger_than_the_queues_is_bounded_and_counted() {
         sync_queue_size: 10,
         ..Parameters::default()
     };
-    let mut p = Pipeline::new(&params);
+    let mut p = Pipeline::new(&params.pipeline_config());
     for s in 0..10_000 {
         p.push_detections(dets(s), s as u64);
         assert!(p.next_frame().is_none());
@@ -119,7 +119,7 @@ fn frames_waiting_for_images_that_never_come_still_go_out() {
         sync_queue_size: 5,
         ..Parameters::default()
     };
-    let mut p = Pipeline::new(&params);
+    let mut p = Pipeline::new(&params.pipeline_config());
     p.push_camera_info(pinhole(500.0));
     let mut out = 0;
     for s in 0..1000 {
@@ -146,7 +146,7 @@ fn messages_over_limits_max_message_bytes_are_skipped_and_counted() {
         max_message_bytes: 4096,
         ..Parameters::default()
     };
-    let mut p = Pipeline::new(&params);
+    let mut p = Pipeline::new(&params.pipeline_config());
     p.push_camera_info(pinhole(500.0));
     // A 640x480 rgb8 image (921 600 bytes), as a DDS subscription would hand it over.
     let mut big = common::image();
@@ -155,7 +155,11 @@ fn messages_over_limits_max_message_bytes_are_skipped_and_counted() {
     big.header.stamp = Time { sec: 1, nanosec: 0 };
     p.push_image(big.clone());
     assert_eq!(p.counters().inputs_bad_payload, 1);
-    let problem = p.last_problem.clone().unwrap_or_default();
+    let problem = p
+        .last_problem
+        .as_ref()
+        .map(ToString::to_string)
+        .unwrap_or_default();
     assert!(
         problem.contains("image of 921600 bytes") && problem.contains("limits.max_message_bytes"),
         "{problem}"

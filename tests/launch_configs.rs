@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use kpe_node::config::{PARAMETER_NAMES, Parameters, load_params_file};
+use kpe_node::config::{Parameters, load_params_file};
 
 fn config(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -19,42 +19,6 @@ fn load(file: &Path, node: &str) -> Parameters {
     load_params_file(file, node, "", &mut p).expect("params file loads");
     p.validate().expect("valid parameters");
     p
-}
-
-/// Dotted names of every leaf under `ros__parameters`.
-fn leaves(v: &serde_yaml::Value, prefix: &str, out: &mut Vec<String>) {
-    match v {
-        serde_yaml::Value::Mapping(m) => {
-            for (k, v) in m {
-                let k = k.as_str().expect("string key");
-                let name = if prefix.is_empty() {
-                    k.to_string()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                leaves(v, &name, out);
-            }
-        }
-        _ => out.push(prefix.to_string()),
-    }
-}
-
-#[test]
-fn default_yaml_lists_every_parameter_at_its_default() {
-    let file = config("params/default.yaml");
-    let doc: serde_yaml::Value =
-        serde_yaml::from_str(&std::fs::read_to_string(&file).expect("read")).expect("yaml");
-    let mut names = Vec::new();
-    leaves(&doc["kpe_encoder"]["ros__parameters"], "", &mut names);
-    let mut want: Vec<String> = PARAMETER_NAMES.iter().map(|s| s.to_string()).collect();
-    names.sort();
-    want.sort();
-    assert_eq!(names, want);
-    let p = load(&file, "kpe_encoder");
-    let d = Parameters::default();
-    for n in PARAMETER_NAMES {
-        assert_eq!(p.get(n), d.get(n), "{n}");
-    }
 }
 
 #[test]

@@ -408,7 +408,7 @@ fn write_cdr_is_byte_identical_to_serde() {
     use kpe_node::pipeline::Pipeline;
     let mut p = Parameters::default();
     p.set_from_str("mode", "both").expect("mode");
-    let mut pipe = Pipeline::new(&p);
+    let mut pipe = Pipeline::new(&p.pipeline_config());
     pipe.push_camera_info(good_info());
     pipe.push_detections(common::detections(), 7);
     let frame = pipe.next_frame().expect("frame");

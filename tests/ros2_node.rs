@@ -32,10 +32,57 @@ fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
     (out.status.success(), text)
 }
 
+/// The parameter table as the peer checks the node's services against it: every name, and
+/// for each start-up parameter a valid value other than its default.
+fn parameter_table_json() -> String {
+    use kpe_node::config::{Kind, PARAMETERS, Parameters, TextRule};
+    let d = Parameters::default();
+    let start_up: Vec<serde_json::Value> = PARAMETERS
+        .iter()
+        .filter(|s| s.startup_only)
+        .map(|s| {
+            let v = (s.field)(&d).to_yaml();
+            let other = match s.kind {
+                Kind::Bool => serde_json::json!(!v.as_bool().expect("bool")),
+                Kind::Int { min, max } => {
+                    serde_json::json!(if v.as_u64() == Some(min) { max } else { min })
+                }
+                Kind::Float { .. } => serde_json::json!(v.as_f64().expect("number") + 1.5),
+                Kind::Choice => {
+                    let c = (s.field)(&d).choices();
+                    serde_json::json!(c.into_iter().find(|c| Some(*c) != v.as_str()))
+                }
+                Kind::Text(TextRule::Topic) => serde_json::json!("/kpe_probe"),
+                Kind::Text(_) => serde_json::json!("file:///kpe/probe"),
+            };
+            serde_json::json!({"name": s.name, "value": other})
+        })
+        .collect();
+    let names: Vec<&str> = PARAMETERS.iter().map(|s| s.name).collect();
+    serde_json::json!({"names": names, "start_up": start_up}).to_string()
+}
+
 #[test]
 fn node_serves_a_cyclone_peer_parameters_encodings_and_diagnostics() {
-    let (ok, out) = in_netns("node_interop.sh", &[]);
+    let dir = common::temp_dir("ros2_params");
+    let table = dir.join("parameters.json");
+    std::fs::write(&table, parameter_table_json()).expect("write");
+    let (ok, out) = in_netns(
+        "node_interop.sh",
+        &[("KPE_PARAM_TABLE", table.to_str().expect("utf8"))],
+    );
     assert!(ok, "{out}");
+    let refusals = kpe_node::config::PARAMETERS
+        .iter()
+        .filter(|s| s.startup_only)
+        .count();
+    assert!(
+        out.contains(&format!(
+            "parameter table: {} names, {refusals} start-up refusals",
+            kpe_node::config::PARAMETERS.len()
+        )),
+        "{out}"
+    );
     assert!(out.contains("ok 40 frames"), "{out}");
     assert!(
         out.contains("kpe_node: 40 frames in, 40 encoded, 40 published"),

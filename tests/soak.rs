@@ -1,11 +1,11 @@
-//! A short soak (the README's figure is the million-frame run of `kpe_node bench --soak`):
+//! A short soak (the README's figure is the million-frame run of `kpe_bench soak`):
 //! resident memory must not grow after warm-up.
 
 mod common;
 
 #[test]
 fn memory_is_flat_after_warm_up() {
-    let (code, out, err) = common::kpe(&["bench", "--soak", "50000", "--json"]);
+    let (code, out, err) = common::kpe_bench(&["soak", "50000", "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(v["frames"], 50000);

@@ -1,59 +1,82 @@
-# Every kpe_node parameter with its default value (SPEC §5). Copy this file and change what
-# you need; a parameter left out keeps its default. Nested names are dotted in ROS 2:
-# `dense: {height: 7}` here is `-p dense.height:=7` on the command line.
-# Parameters marked "start-up" are fixed while the node runs (ros2 param set refuses them).
+# Every kpe_node parameter at its default value (SPEC section 5), written from the parameter
+# table in src/config/parameter_table.rs. Copy it and change what you need; a parameter left
+# out keeps its default. Nested names are dotted in ROS 2: `dense: {height: 7}` here is
+# `-p dense.height:=7` on the command line. "start-up" parameters are fixed while the node
+# runs (ros2 param set refuses them).
 kpe_encoder:
   ros__parameters:
-    # What to compute per box: sparse (centre + 4 corners), dense (a grid over the box), or both.
+    # sparse | dense | both. What to compute per box: sparse (centre and 4 corners), dense (a grid over the box), or both.
     mode: sparse
-    # kpe (sinusoids of viewing angles) | image_location (sinusoids of normalised pixel
-    # coordinates) | camconv (dense only) | ray (unit ray components).
+    # kpe | image_location | camconv | ray. kpe (sinusoids of viewing angles), image_location (of normalised pixel coordinates), camconv (dense only), ray (unit rays).
     encoding: kpe
-    # Frequencies per angle, 2^0 .. 2^(L-1); 1..16.
+    # 1..16. Frequencies per angle, 2^0 .. 2^(L-1).
     num_frequencies: 4
-    # center_corners (5 points) | center.
+    # center_corners | center. The sparse points: centre and corners, or the centre alone.
     sparse_points: center_corners
     dense:
-      height: 7              # grid rows, 1..4096 (the crop's rows when crops are on)
-      width: 7               # grid columns, 1..4096
-      align_corners: false   # sample at cell centres (false) or on the box edges (true)
-      layout: chw            # chw | hwc
-    # auto: undistort with CameraInfo's model; pinhole: ignore distortion.
+      # 1..4096. Dense grid rows (the crop's rows when crops are on).
+      height: 7
+      # 1..4096. Dense grid columns.
+      width: 7
+      # bool. Sample on the box edges (true) or at cell centres (false).
+      align_corners: false
+      # chw | hwc. Dense block layout.
+      layout: chw
+    # auto | pinhole. auto: undistort with CameraInfo's model; pinhole: ignore distortion (the paper's formula).
     lens: auto
-    # The image topic is already rectified: use P instead of K and D.
+    # bool. The image is rectified: use P instead of K and D.
     image_is_rectified: false
-    # Clip boxes to the image (flagged in the output) instead of encoding outside it.
+    # bool. Clip boxes to the image (flagged in the output) instead of encoding outside it.
     clip_boxes: true
     camconv:
-      scale: 320.0           # > 0
+      # > 0. Cam-Conv's normalisation of centred pixel coordinates.
+      scale: 320.0
     crops:
-      enabled: false         # start-up. The dense grid is then the crop's pixel grid.
+      # bool. start-up. Crop and resize each box from the image; the dense grid is then the crop's pixel grid.
+      enabled: false
+      # 1..4096. Crop rows.
       height: 224
+      # 1..4096. Crop columns.
       width: 224
-    # latest (camera info is often latched) | exact (same stamp as the detections). start-up.
+    # latest | exact. start-up. latest (camera info is often latched) or exact (the detections' own stamp).
     camera_info_policy: latest
-    # file:///path/calib.yaml, used until a CameraInfo arrives. start-up.
-    camera_info_url: ""
+    # file:// URL or empty. start-up. Calibration YAML used until a CameraInfo arrives.
+    camera_info_url: ''
     sync:
-      slop_ms: 0.0           # image <-> detections stamp tolerance; 0 = exact. start-up.
-      queue_size: 10         # per input, 1..1000; the oldest is dropped when full. start-up.
-    topics:                  # start-up (remap with -r from:=to as well)
+      # >= 0. start-up. Image to detections stamp tolerance in ms; 0 means exact.
+      slop_ms: 0.0
+      # 1..1000. start-up. Messages kept per input; the oldest is dropped and counted when full.
+      queue_size: 10
+    topics:
+      # topic name. start-up. Input image (only with crops).
       image: /camera/image_raw
+      # topic name. start-up. Input sensor_msgs/CameraInfo.
       camera_info: /camera/camera_info
+      # topic name. start-up. Input vision_msgs/Detection2DArray.
       detections: /detections
+      # topic name. start-up. Output kpe_msgs/RoiEncodingArray.
       output: /kpe/encodings
     qos:
-      input: sensor_data     # sensor_data (best effort, keep last 5) | reliable. start-up.
+      # sensor_data | reliable. start-up. Input QoS: sensor_data (best effort, keep last 5) or reliable.
+      input: sensor_data
     transport:
-      ros2: true             # publish kpe_msgs/RoiEncodingArray. start-up.
-      iceoryx2: false        # also publish to shared memory. start-up.
+      # bool. start-up. Publish kpe_msgs/RoiEncodingArray over ROS 2.
+      ros2: true
+      # bool. start-up. Publish each frame to iceoryx2 shared memory.
+      iceoryx2: false
     iceoryx2:
-      service: kpe/encodings # start-up
-      max_subscribers: 8     # start-up
-      buffer_size: 2         # samples kept per subscriber; start-up
+      # service name. start-up. Shared-memory publish-subscribe service.
+      service: kpe/encodings
+      # 1..1024. start-up. Shared-memory subscribers the service admits.
+      max_subscribers: 8
+      # 1..1024. start-up. Samples kept per shared-memory subscriber.
+      buffer_size: 2
     limits:
-      max_rois: 4096                 # boxes per frame; extra ones are dropped and counted
-      max_frame_bytes: 268435456     # cap on one frame's output (256 MiB)
-      max_message_bytes: 268435456   # largest input message or MCAP record (256 MiB)
-    # Accepted as every ROS 2 node does; kpe_node's output stamps are always the inputs'.
+      # 1..1048576. Boxes per frame; extra ones are dropped and counted.
+      max_rois: 4096
+      # 1024..1099511627776. Cap on one frame's output; boxes beyond it are dropped and counted.
+      max_frame_bytes: 268435456
+      # 1024..1099511627776. Largest input message or MCAP record accepted.
+      max_message_bytes: 268435456
+    # bool. start-up. Accepted as every ROS 2 node does; output stamps are always the inputs'.
     use_sim_time: false

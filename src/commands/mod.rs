@@ -1,12 +1,10 @@
 //! The subcommands behind `main`: each takes parsed arguments and does one job.
 
 pub mod bench;
-pub mod bench_shm;
 pub mod demo;
 pub mod encode;
 pub mod inspect;
 pub mod replay;
-pub mod soak;
 pub mod synth;
 
 /// How a command failed, which decides the exit code (SPEC §5).

@@ -1,6 +1,6 @@
 //! `kpe_node replay`: an MCAP log through the pipeline, into an MCAP log.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -10,15 +10,16 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use super::{CmdResult, Failure};
-use crate::config::{Parameters, RosArgs, load_calibration};
-use crate::io::emit::emit_ready;
-use crate::io::iceoryx2::{ShmCounters, ShmPublisher, ShmSettings};
-use crate::io::mcap::{InputLog, QosProfile, Ros2McapWriter};
-use crate::io::ros2::replay_publisher::{Ros2ReplayCounters, Ros2ReplayPublisher};
+use crate::config::{Parameters, RosArgs};
+use crate::io::mcap::{InputLog, QosProfile, ReadOutcome, Ros2McapWriter};
+use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
+use crate::io::wiring::{self, Topics};
+use crate::io::{McapOutput, OutputError, Outputs};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
+use crate::pipeline::ShmCounters;
 use crate::pipeline::{Counters, Pipeline};
 
 /// How to pace and what to write.
@@ -132,25 +133,6 @@ impl ReplaySummary {
     }
 }
 
-/// The input topics, after remapping.
-struct Topics {
-    camera_info: String,
-    detections: String,
-    image: String,
-    output: String,
-}
-
-impl Topics {
-    fn new(p: &Parameters, ros: &RosArgs) -> Self {
-        Self {
-            camera_info: ros.remap(&p.topic_camera_info),
-            detections: ros.remap(&p.topic_detections),
-            image: ros.remap(&p.topic_image),
-            output: ros.remap(&p.topic_output),
-        }
-    }
-}
-
 fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Result<()> {
     for (topic, type_name) in want {
         if &&ch.topic == topic {
@@ -174,25 +156,139 @@ fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Re
     Ok(())
 }
 
-/// Emits ready frames to the output file (when there is one).
-fn emit(
-    pipeline: &mut Pipeline,
-    shm: Option<&mut ShmPublisher>,
-    buf: &mut Vec<u8>,
-    mut writer: Option<&mut Ros2McapWriter>,
-    channel: Option<u16>,
-    mut ros2: Option<&mut Ros2ReplayPublisher>,
-) -> Result<(), Failure> {
-    emit_ready(pipeline, shm, buf, |frame, cdr| {
-        if let (Some(w), Some(id)) = (writer.as_deref_mut(), channel) {
-            w.write(id, frame.log_time, frame.log_time, cdr)?;
+/// The replay's outputs, and its ROS 2 node for republished inputs.
+fn open_outputs(
+    log: &InputLog,
+    out: Option<&Path>,
+    params: &Parameters,
+    ros: &RosArgs,
+    opts: &ReplayOptions,
+    topics: &Topics,
+) -> Result<(Outputs, Option<Ros2Replay>), Failure> {
+    let mut outputs = Outputs::default();
+    outputs.shm = wiring::shm_publisher(params, opts.iceoryx2).map_err(anyhow::Error::from)?;
+    if let Some(p) = out {
+        let mut writer = Ros2McapWriter::create(p)?;
+        let channel = writer.add_channel(
+            &topics.output,
+            RoiEncodingArray::TYPE_NAME,
+            QosProfile::RELIABLE_10,
+        )?;
+        outputs.mcap = Some(McapOutput { writer, channel });
+    }
+    let mut replay = None;
+    if opts.ros2 {
+        let (mut r, output) = Ros2Replay::new(ros, &topics.output).map_err(anyhow::Error::from)?;
+        if opts.publish_inputs {
+            declare_inputs(log, &mut r);
         }
-        if let Some(r) = ros2.as_deref_mut() {
-            r.publish_output(cdr);
+        outputs.ros2 = Some(output);
+        replay = Some(r);
+    }
+    Ok((outputs, replay))
+}
+
+/// Publishers for every channel, declared before the first message (and before `--delay`),
+/// from a pass over the log (its summary is not trusted as input).
+fn declare_inputs(log: &InputLog, r: &mut Ros2Replay) {
+    let mut seen = BTreeSet::new();
+    for file in &log.files {
+        let Ok(messages) = file.messages(log.max_record_bytes) else {
+            continue;
+        };
+        for m in messages.map_while(Result::ok) {
+            if seen.insert(m.channel.id) {
+                r.declare_input(&m.channel);
+            }
         }
-        Ok::<(), Failure>(())
-    })?;
-    Ok(())
+    }
+}
+
+fn progress_bar(opts: &ReplayOptions, log: &InputLog) -> Result<ProgressBar, Failure> {
+    if !(opts.progress && std::io::stderr().is_terminal()) {
+        return Ok(ProgressBar::hidden());
+    }
+    let bar = ProgressBar::new(log.len_bytes());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {percent:>3}% {binary_bytes_per_sec} {msg}")
+            .map_err(|e| anyhow!("progress bar: {e}"))?,
+    );
+    Ok(bar)
+}
+
+/// Paces playback by log time (`--rate`) after `--delay`, as `ros2 bag play` does.
+struct Pacer {
+    rate: Option<f64>,
+    delay: Duration,
+    delayed: bool,
+    start: Instant,
+    first_log_time: Option<u64>,
+}
+
+impl Pacer {
+    fn new(opts: &ReplayOptions) -> Self {
+        Self {
+            rate: opts.rate,
+            delay: opts.delay,
+            delayed: opts.delay.is_zero(),
+            start: Instant::now(),
+            first_log_time: None,
+        }
+    }
+
+    /// Sleeps until the message at `log_time` is due.
+    fn wait_for(&mut self, log_time: u64) {
+        if !self.delayed {
+            std::thread::sleep(self.delay);
+            self.delayed = true;
+        }
+        if let Some(rate) = self.rate {
+            let first = *self.first_log_time.get_or_insert(log_time);
+            let due = Duration::from_secs_f64(log_time.saturating_sub(first) as f64 / 1e9 / rate)
+                + self.delay;
+            if let Some(wait) = due.checked_sub(self.start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+    }
+}
+
+/// Input channels copied to the output file, by input channel id.
+#[derive(Default)]
+struct Passthrough {
+    on: bool,
+    ids: BTreeMap<u16, u16>,
+}
+
+impl Passthrough {
+    fn write(&mut self, outputs: &mut Outputs, m: &mcap::Message<'_>) -> Result<(), Failure> {
+        let Some(out) = outputs.mcap.as_mut().filter(|_| self.on) else {
+            return Ok(());
+        };
+        let id = match self.ids.get(&m.channel.id) {
+            Some(id) => *id,
+            None => {
+                let id = out.writer.copy_channel(&m.channel)?;
+                self.ids.insert(m.channel.id, id);
+                id
+            }
+        };
+        out.writer
+            .write_with_sequence(id, m.sequence, m.log_time, m.publish_time, &m.data)?;
+        Ok(())
+    }
+}
+
+/// One message of the log into the pipeline, by its (remapped) topic.
+fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
+    let topic = &m.channel.topic;
+    if *topic == topics.camera_info {
+        pipeline.push_camera_info_cdr(&m.data);
+    } else if *topic == topics.detections {
+        pipeline.push_detections_cdr(&m.data, m.log_time);
+    } else if *topic == topics.image {
+        pipeline.push_image_cdr(&m.data);
+    }
 }
 
 /// Replays `log` through a pipeline built from `params`, writing to `out` when given.
@@ -204,142 +300,60 @@ pub fn replay_log(
     opts: &ReplayOptions,
 ) -> Result<ReplaySummary, Failure> {
     let topics = Topics::new(params, ros);
-    let mut pipeline = Pipeline::new(params);
-    if let Some(path) = params.camera_info_url.strip_prefix("file://") {
-        let info = load_calibration(Path::new(path)).map_err(Failure::usage)?;
-        pipeline.set_fallback_camera_info(info);
-    }
-    let mut shm = if opts.iceoryx2 {
-        Some(ShmPublisher::new(&ShmSettings::from_params(params)).map_err(anyhow::Error::from)?)
-    } else {
-        None
+    let mut pipeline = wiring::pipeline(params).map_err(Failure::usage)?;
+    let (mut outputs, mut ros2) = open_outputs(log, out, params, ros, opts, &topics)?;
+    let progress = progress_bar(opts, log)?;
+    let mut pacer = Pacer::new(opts);
+    let mut passthrough = Passthrough {
+        on: opts.passthrough,
+        ..Passthrough::default()
     };
-    let mut ros2 = if opts.ros2 {
-        Some(Ros2ReplayPublisher::new(ros, &topics.output).map_err(anyhow::Error::from)?)
-    } else {
-        None
-    };
-    if opts.publish_inputs
-        && let Some(r) = ros2.as_mut()
-    {
-        // A pass over the log for its channels (the summary is not trusted as input).
-        let mut seen = std::collections::BTreeSet::new();
-        for file in &log.files {
-            let Ok(messages) = file.messages(log.max_record_bytes) else {
-                continue;
-            };
-            for m in messages.map_while(Result::ok) {
-                if seen.insert(m.channel.id) {
-                    r.declare_input(&m.channel);
-                }
-            }
-        }
-    }
-    let mut writer = match out {
-        Some(p) => Some(Ros2McapWriter::create(p)?),
-        None => None,
-    };
-    let out_channel = match writer.as_mut() {
-        Some(w) => Some(w.add_channel(
-            &topics.output,
-            RoiEncodingArray::TYPE_NAME,
-            QosProfile::RELIABLE_10,
-        )?),
-        None => None,
-    };
-    let progress = if opts.progress && std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(log.len_bytes());
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {percent:>3}% {binary_bytes_per_sec} {msg}")
-                .map_err(|e| anyhow!("progress bar: {e}"))?,
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
-    let mut passthrough: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut buf = Vec::new();
-    let start = Instant::now();
-    let mut first_log_time: Option<u64> = None;
-    let mut delayed = opts.delay.is_zero();
     let want = [
         (&topics.camera_info, CameraInfo::TYPE_NAME),
         (&topics.detections, Detection2DArray::TYPE_NAME),
         (&topics.image, Image::TYPE_NAME),
     ];
-    let mut checked: BTreeMap<u16, ()> = BTreeMap::new();
+    let mut checked = BTreeSet::new();
     let mut consumed: u64 = 0;
-
+    let start = Instant::now();
     let outcome = log.for_each_message(|m| -> Result<(), Failure> {
-        let ch = &m.channel;
-        if checked.insert(ch.id, ()).is_none() {
-            check_channel(ch, &want).map_err(Failure::Runtime)?;
+        if checked.insert(m.channel.id) {
+            check_channel(&m.channel, &want).map_err(Failure::Runtime)?;
         }
-        if !delayed {
-            std::thread::sleep(opts.delay);
-            delayed = true;
+        pacer.wait_for(m.log_time);
+        passthrough.write(&mut outputs, m)?;
+        if let Some(r) = ros2.as_mut().filter(|_| opts.publish_inputs) {
+            r.publish_input(&m.channel, &m.data);
         }
-        if let Some(rate) = opts.rate {
-            let first = *first_log_time.get_or_insert(m.log_time);
-            let due = Duration::from_secs_f64(m.log_time.saturating_sub(first) as f64 / 1e9 / rate)
-                + opts.delay;
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
-            }
-        }
-        if let Some(w) = writer.as_mut()
-            && opts.passthrough
-        {
-            let id = match passthrough.get(&ch.id) {
-                Some(id) => *id,
-                None => {
-                    let id = w.copy_channel(ch)?;
-                    passthrough.insert(ch.id, id);
-                    id
-                }
-            };
-            w.write_with_sequence(id, m.sequence, m.log_time, m.publish_time, &m.data)?;
-        }
-        if opts.publish_inputs
-            && let Some(r) = ros2.as_mut()
-        {
-            r.publish_input(ch, &m.data);
-        }
-        if ch.topic == topics.camera_info {
-            pipeline.push_camera_info_cdr(&m.data);
-        } else if ch.topic == topics.detections {
-            pipeline.push_detections_cdr(&m.data, m.log_time);
-        } else if ch.topic == topics.image {
-            pipeline.push_image_cdr(&m.data);
-        }
-        emit(
-            &mut pipeline,
-            shm.as_mut(),
-            &mut buf,
-            writer.as_mut(),
-            out_channel,
-            ros2.as_mut(),
-        )?;
+        feed(&mut pipeline, &topics, m);
+        outputs.emit(&mut pipeline, |_| {})?;
         consumed += m.data.len() as u64;
         if consumed > 1 << 20 {
-            progress.inc(consumed);
-            consumed = 0;
+            progress.inc(std::mem::take(&mut consumed));
         }
         Ok(())
     })?;
     pipeline.finish();
-    emit(
-        &mut pipeline,
-        shm.as_mut(),
-        &mut buf,
-        writer.as_mut(),
-        out_channel,
-        ros2.as_mut(),
-    )?;
+    outputs.emit(&mut pipeline, |_| {})?;
     progress.finish_and_clear();
-    if let Some(w) = writer {
-        w.finish()?;
-    }
+    Ok(summarise(outcome, start, pipeline, outputs, ros2)?)
+}
+
+/// The closing numbers; closes the output file.
+fn summarise(
+    outcome: ReadOutcome,
+    start: Instant,
+    pipeline: Pipeline,
+    outputs: Outputs,
+    ros2: Option<Ros2Replay>,
+) -> Result<ReplaySummary, OutputError> {
+    let last_problem = outputs
+        .problem()
+        .or_else(|| pipeline.last_problem.clone())
+        .map(|p| p.to_string());
+    let iceoryx2 = outputs.shm.as_ref().map(|s| s.counters.clone());
+    let published = outputs.ros2.as_ref().map(|r| r.published);
+    outputs.finish()?;
     let seconds = start.elapsed().as_secs_f64();
     let counters = pipeline.counters().clone();
     Ok(ReplaySummary {
@@ -348,12 +362,12 @@ pub fn replay_log(
         counters,
         seconds,
         stopped_early: outcome.stopped_early,
-        last_problem: shm
-            .as_ref()
-            .and_then(|s| s.last_problem.clone())
-            .or_else(|| pipeline.last_problem.clone()),
-        iceoryx2: shm.map(|s| s.counters.clone()),
-        ros2: ros2.map(|r| r.counters.clone()),
+        last_problem,
+        iceoryx2,
+        ros2: ros2.map(|r| Ros2ReplayCounters {
+            encodings_published: published.unwrap_or(0),
+            ..r.counters
+        }),
     })
 }
 

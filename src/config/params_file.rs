@@ -85,7 +85,7 @@ pub fn parse_params_file(
                 match p.set(&name, value) {
                     Ok(()) => {}
                     // A shared `/**` section may carry other nodes' parameters.
-                    Err(e) if wildcard && e.message == "no such parameter" => {}
+                    Err(e) if wildcard && e.message == super::NO_SUCH_PARAMETER => {}
                     Err(source) => {
                         return Err(ParamsFileError::Param {
                             path: path.to_string(),

@@ -1,7 +1,15 @@
-//! Adapters between the sans-I/O pipeline and the outside world. Each holds no logic of
-//! its own beyond moving bytes.
+//! Adapters between the sans-I/O pipeline and the outside world, each behind the cargo
+//! feature of its crate. Each holds no logic of its own beyond moving bytes.
 
-pub mod emit;
+#[cfg(feature = "iceoryx2")]
 pub mod iceoryx2;
+#[cfg(feature = "mcap")]
 pub mod mcap;
+pub mod outputs;
+#[cfg(feature = "ros2")]
 pub mod ros2;
+pub mod wiring;
+
+#[cfg(feature = "mcap")]
+pub use outputs::McapOutput;
+pub use outputs::{OutputError, Outputs};

@@ -8,8 +8,8 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
+use super::config::CameraInfoPolicy;
 use super::counters::Counters;
-use crate::config::CameraInfoPolicy;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 

@@ -2,6 +2,7 @@
 //! wants), and their ROS message form, written as CDR straight from the blocks.
 
 use crate::encoding::{DenseLayout, EncodingKind, PixelFormat};
+use crate::geometry::PixelBox;
 use crate::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
@@ -124,6 +125,28 @@ impl OwnedBlocks {
 }
 
 impl EncodedFrame {
+    /// Appends the record of an accepted box (its id, or its index as text when empty),
+    /// reusing the record's buffers from earlier frames.
+    pub(crate) fn push_record(&mut self, index: usize, id: &str, b: &PixelBox) {
+        if self.records.len() <= self.num_rois {
+            self.records.push(RoiRecord::default());
+        }
+        let Some(r) = self.records.get_mut(self.num_rois) else {
+            return;
+        };
+        r.id.clear();
+        if id.is_empty() {
+            use std::fmt::Write;
+            let _ = write!(r.id, "{index}");
+        } else {
+            r.id.push_str(id);
+        }
+        r.index = index as u32;
+        (r.x_min, r.y_min, r.x_max, r.y_max, r.clipped) =
+            (b.x_min, b.y_min, b.x_max, b.y_max, b.clipped);
+        self.num_rois += 1;
+    }
+
     pub fn rois(&self) -> &[RoiRecord] {
         &self.records[..self.num_rois]
     }

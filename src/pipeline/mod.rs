@@ -4,11 +4,15 @@
 //! takes `EncodedFrame`s out; nothing here touches a socket, a file or a clock.
 
 mod assembler;
+mod config;
 mod counters;
 mod encoded_frame;
+mod problem;
 mod processor;
 
 pub use assembler::{AssembledFrame, FrameAssembler};
-pub use counters::Counters;
+pub use config::{CameraInfoPolicy, Mode, PipelineConfig};
+pub use counters::{Counters, ShmCounters};
 pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};
+pub use problem::{Input, Problem, ShmProblem};
 pub use processor::{CameraModelCache, EncodeError, Pipeline};

@@ -4,14 +4,15 @@
 use std::sync::Arc;
 
 use super::assembler::{AssembledFrame, FrameAssembler};
+use super::config::PipelineConfig;
 use super::counters::Counters;
-use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks, RoiRecord};
-use crate::config::Parameters;
+use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
+use super::problem::{Input, Problem};
 use crate::encoding::{CropScratch, CropSource, DenseEncoder, EncodingParams, encode_sparse_batch};
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
+use crate::msgs;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::msgs::{self, CdrError};
 use thiserror::Error;
 
 /// Camera models of the last few distinct calibrations (headers aside), so a latched or
@@ -73,7 +74,7 @@ impl CameraModelCache {
 /// The node's processing, without I/O.
 #[derive(Debug)]
 pub struct Pipeline {
-    params: Parameters,
+    config: PipelineConfig,
     enc: EncodingParams,
     assembler: FrameAssembler,
     cache: CameraModelCache,
@@ -84,19 +85,19 @@ pub struct Pipeline {
     prepared: Option<Prepared>,
     counters: Counters,
     /// The last reason a frame was skipped, for diagnostics.
-    pub last_problem: Option<String>,
+    pub last_problem: Option<Problem>,
 }
 
 impl Pipeline {
-    pub fn new(params: &Parameters) -> Self {
+    pub fn new(config: &PipelineConfig) -> Self {
         Self {
-            params: params.clone(),
-            enc: params.encoding_params(),
+            config: config.clone(),
+            enc: config.encoding,
             assembler: FrameAssembler::new(
-                params.camera_info_policy,
-                params.sync_slop_ms,
-                params.sync_queue_size,
-                params.crops_enabled,
+                config.camera_info_policy,
+                config.sync_slop_ms,
+                config.sync_queue_size,
+                config.crops_enabled(),
             ),
             cache: CameraModelCache::default(),
             dense: DenseEncoder::new(),
@@ -113,28 +114,37 @@ impl Pipeline {
         &self.counters
     }
 
-    pub fn params(&self) -> &Parameters {
-        &self.params
+    pub fn config(&self) -> &PipelineConfig {
+        &self.config
     }
 
-    /// New encoding parameters for the frames after this call (the ROS 2 parameter
-    /// services). Start-up-only parameters (queues, sync, crops on/off) are not re-read.
-    pub fn set_params(&mut self, params: &Parameters) {
-        self.params = params.clone();
-        self.enc = params.encoding_params();
+    /// New encoding settings for the frames after this call (the ROS 2 parameter
+    /// services). Start-up-only settings (queues, sync, crops on/off) are not re-read.
+    pub fn set_config(&mut self, config: &PipelineConfig) {
+        let crops = self.config.crops.is_some();
+        self.config = config.clone();
+        // Crops stay on or off as at start-up: the image subscription was made for that.
+        if crops != config.crops.is_some() {
+            self.config.crops = if crops {
+                Some(config.encoding.dense)
+            } else {
+                None
+            };
+        }
+        self.enc = config.encoding;
         // The models depend on `lens` and `image_is_rectified`.
         self.cache = CameraModelCache::default();
     }
 
     /// An input that arrived but could not be decoded (by a transport's own decoder).
-    pub fn note_undecodable(&mut self, what: &str, detections: bool, error: String) {
-        if detections {
+    pub fn note_undecodable(&mut self, input: Input, reason: String) {
+        if input == Input::Detections {
             self.counters.frames_in += 1;
             self.counters.skipped_bad_payload += 1;
         } else {
             self.counters.inputs_bad_payload += 1;
         }
-        self.last_problem = Some(format!("undecodable {what}: {error}"));
+        self.last_problem = Some(Problem::Undecodable { input, reason });
     }
 
     /// Calibration used until a CameraInfo arrives (`camera_info_url`).
@@ -142,26 +152,27 @@ impl Pipeline {
         self.assembler.set_fallback_camera_info(info);
     }
 
-    fn bad_payload(&mut self, what: &str, e: CdrError) {
-        self.last_problem = Some(format!("undecodable {what}: {e}"));
+    fn bad_payload(&mut self, input: Input, e: msgs::CdrError) {
+        self.last_problem = Some(Problem::Undecodable {
+            input,
+            reason: e.to_string(),
+        });
     }
 
     /// Whether a message of `len` bytes is within `limits.max_message_bytes`; if not, the
     /// problem is noted (the caller counts it).
-    fn fits(&mut self, what: &str, len: usize) -> bool {
-        let limit = self.params.max_message_bytes;
+    fn fits(&mut self, input: Input, len: usize) -> bool {
+        let limit = self.config.max_message_bytes;
         if len as u64 <= limit {
             return true;
         }
-        self.last_problem = Some(format!(
-            "{what} of {len} bytes skipped: larger than limits.max_message_bytes ({limit})"
-        ));
+        self.last_problem = Some(Problem::TooLarge { input, len, limit });
         false
     }
 
     /// A CDR `sensor_msgs/CameraInfo`.
     pub fn push_camera_info_cdr(&mut self, bytes: &[u8]) {
-        if !self.fits("camera info", bytes.len()) {
+        if !self.fits(Input::CameraInfo, bytes.len()) {
             self.counters.inputs_bad_payload += 1;
             return;
         }
@@ -169,7 +180,7 @@ impl Pipeline {
             Ok(info) => self.push_camera_info(info),
             Err(e) => {
                 self.counters.inputs_bad_payload += 1;
-                self.bad_payload("camera info", e);
+                self.bad_payload(Input::CameraInfo, e);
             }
         }
     }
@@ -181,7 +192,7 @@ impl Pipeline {
 
     /// A CDR `vision_msgs/Detection2DArray` with its log time (ns).
     pub fn push_detections_cdr(&mut self, bytes: &[u8], log_time: u64) {
-        if !self.fits("detections", bytes.len()) {
+        if !self.fits(Input::Detections, bytes.len()) {
             self.counters.frames_in += 1;
             self.counters.skipped_bad_payload += 1;
             return;
@@ -191,7 +202,7 @@ impl Pipeline {
             Err(e) => {
                 self.counters.frames_in += 1;
                 self.counters.skipped_bad_payload += 1;
-                self.bad_payload("detections", e);
+                self.bad_payload(Input::Detections, e);
             }
         }
     }
@@ -205,11 +216,11 @@ impl Pipeline {
     /// A decoded image (used only when crops are on).
     pub fn push_image(&mut self, img: Image) {
         self.counters.images_in += 1;
-        if !self.fits("image", img.data.len()) {
+        if !self.fits(Input::Image, img.data.len()) {
             self.counters.inputs_bad_payload += 1;
             return;
         }
-        if self.params.crops_enabled {
+        if self.config.crops_enabled() {
             self.assembler.push_image(img, &mut self.counters);
         }
     }
@@ -217,10 +228,10 @@ impl Pipeline {
     /// A CDR `sensor_msgs/Image`; only decoded when crops are on (otherwise not needed).
     pub fn push_image_cdr(&mut self, bytes: &[u8]) {
         self.counters.images_in += 1;
-        if !self.params.crops_enabled {
+        if !self.config.crops_enabled() {
             return;
         }
-        if !self.fits("image", bytes.len()) {
+        if !self.fits(Input::Image, bytes.len()) {
             self.counters.inputs_bad_payload += 1;
             return;
         }
@@ -228,7 +239,7 @@ impl Pipeline {
             Ok(img) => self.assembler.push_image(img, &mut self.counters),
             Err(e) => {
                 self.counters.inputs_bad_payload += 1;
-                self.bad_payload("image", e);
+                self.bad_payload(Input::Image, e);
             }
         }
     }
@@ -272,6 +283,7 @@ impl Pipeline {
     pub fn prepare_next(&mut self) -> Option<&EncodedFrame> {
         loop {
             let frame = self.assembler.pop_ready(&mut self.counters)?;
+            self.frame.log_time = frame.log_time;
             if self.prepare(frame) {
                 return Some(&self.frame);
             }
@@ -320,7 +332,7 @@ impl Pipeline {
     }
 
     fn internal(&mut self, e: String) -> EncodeError {
-        self.last_problem = Some(format!("internal: {e}"));
+        self.last_problem = Some(Problem::Internal(e.clone()));
         EncodeError::Internal(e)
     }
 
@@ -333,13 +345,13 @@ impl Pipeline {
         let Ok(src) = CropSource::new(img) else {
             return;
         };
-        let shape = self.params.dense_shape();
+        let shape = self.enc.dense;
         for (b, chunk) in self.boxes.iter().zip(out.chunks_exact_mut(n)) {
             if let Err(e) = src.crop(b, &shape, chunk, &mut self.crop_scratch) {
                 // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
                 chunk.fill(0);
                 self.counters.crops_failed += 1;
-                self.last_problem = Some(format!("no crop: {e}"));
+                self.last_problem = Some(Problem::NoCrops(e));
             }
         }
     }
@@ -349,19 +361,18 @@ impl Pipeline {
         let out = &mut self.frame;
         out.crop_format = None;
         (out.crop_height, out.crop_width) = (0, 0);
-        if !self.params.crops_enabled {
+        let Some(shape) = self.config.crops else {
             return false;
-        }
+        };
         let Some(img) = image else { return false };
         let src = match CropSource::new(img) {
             Ok(s) => s,
             Err(e) => {
                 self.counters.crops_failed += 1;
-                self.last_problem = Some(format!("no crops: {e}"));
+                self.last_problem = Some(Problem::NoCrops(e));
                 return false;
             }
         };
-        let shape = self.params.dense_shape();
         out.crop_format = Some(src.format);
         out.crop_encoding.clear();
         out.crop_encoding.push_str(&img.encoding);
@@ -374,33 +385,45 @@ impl Pipeline {
         self.prepared = None;
         let model = match self.cache.get(
             &f.camera_info,
-            self.params.lens,
-            self.params.image_is_rectified,
+            self.config.lens,
+            self.config.image_is_rectified,
         ) {
             Ok(m) => m,
             Err(e) => {
                 self.counters.skipped_bad_calibration += 1;
-                self.last_problem = Some(format!("bad calibration: {e}"));
+                self.last_problem = Some(Problem::BadCalibration(e));
                 return false;
             }
         };
-        let p = &self.params;
-        let enc = &self.enc;
+        self.collect_boxes(&f.detections, &model);
+        self.fill_frame_header(&f.detections, &model);
+        self.frame.clear_blocks();
+        let croppable = self.prepare_crops(f.image.as_ref());
+        self.prepared = Some(Prepared {
+            model,
+            image: if croppable { f.image } else { None },
+        });
+        true
+    }
+
+    /// Output bytes one ROI takes at most, for `limits.max_frame_bytes`.
+    fn per_roi_bytes(&self) -> u64 {
+        let (p, enc) = (&self.config, &self.enc);
         let sparse_len = if p.mode.sparse() { enc.sparse_len() } else { 0 };
         let dense_len = if p.mode.dense() { enc.dense_len() } else { 0 };
-        let crop_shape = p.dense_shape();
-        let crop_max = if p.crops_enabled {
-            4 * u64::from(crop_shape.height) * u64::from(crop_shape.width)
-        } else {
-            0
-        };
-        let per_roi_bytes = 4 * (10 + sparse_len + dense_len) as u64 + crop_max + 96;
+        let crop_max = p
+            .crops
+            .map_or(0, |s| 4 * u64::from(s.height) * u64::from(s.width));
+        4 * (10 + sparse_len + dense_len) as u64 + crop_max + 96
+    }
 
-        // Boxes: validated, clipped, capped.
+    /// The frame's boxes: validated, clipped, capped by the limits; each drop counted.
+    fn collect_boxes(&mut self, detections: &Detection2DArray, model: &CameraModel) {
+        let per_roi_bytes = self.per_roi_bytes();
+        let p = &self.config;
         self.boxes.clear();
-        let out = &mut self.frame;
-        out.num_rois = 0;
-        for (index, d) in f.detections.detections.iter().enumerate() {
+        self.frame.num_rois = 0;
+        for (index, d) in detections.detections.iter().enumerate() {
             let b = &d.bbox;
             let pb = PixelBox::from_center_size(
                 b.center.position.x,
@@ -416,39 +439,21 @@ impl Pipeline {
                         self.counters.boxes_over_limit += 1;
                         continue;
                     }
-                    if out.records.len() <= out.num_rois {
-                        out.records.push(RoiRecord::default());
-                    }
-                    let r = &mut out.records[out.num_rois];
-                    r.id.clear();
-                    if d.id.is_empty() {
-                        use std::fmt::Write;
-                        let _ = write!(r.id, "{index}");
-                    } else {
-                        r.id.push_str(&d.id);
-                    }
-                    r.index = index as u32;
-                    (r.x_min, r.y_min, r.x_max, r.y_max, r.clipped) = (
-                        valid.x_min,
-                        valid.y_min,
-                        valid.x_max,
-                        valid.y_max,
-                        valid.clipped,
-                    );
-                    out.num_rois += 1;
+                    self.frame.push_record(index, &d.id, &valid);
                     self.boxes.push(valid);
                 }
                 Err(BoxError::NonFinite) => self.counters.boxes_invalid_nonfinite += 1,
                 Err(BoxError::Empty) => self.counters.boxes_invalid_empty += 1,
             }
         }
+    }
 
+    /// Header, intrinsics and block shapes of the frame being prepared.
+    fn fill_frame_header(&mut self, detections: &Detection2DArray, model: &CameraModel) {
+        let (p, enc, out) = (&self.config, &self.enc, &mut self.frame);
         // Field by field: a derived `clone_from` would allocate a new frame_id every frame.
-        out.header.stamp = f.detections.header.stamp;
-        out.header
-            .frame_id
-            .clone_from(&f.detections.header.frame_id);
-        out.log_time = f.log_time;
+        out.header.stamp = detections.header.stamp;
+        out.header.frame_id.clone_from(&detections.header.frame_id);
         out.image_width = model.width();
         out.image_height = model.height();
         (out.fx, out.fy, out.cx, out.cy) = (model.fx(), model.fy(), model.cx(), model.cy());
@@ -457,7 +462,7 @@ impl Pipeline {
         out.encoding = enc.kind;
         out.layout = enc.dense.layout;
         out.num_frequencies = enc.num_frequencies;
-        out.sparse_len = sparse_len;
+        out.sparse_len = if p.mode.sparse() { enc.sparse_len() } else { 0 };
         (out.dense_channels, out.dense_height, out.dense_width) = if p.mode.dense() {
             (
                 enc.dense_channels() as u32,
@@ -467,13 +472,6 @@ impl Pipeline {
         } else {
             (0, 0, 0)
         };
-        out.clear_blocks();
-        let croppable = self.prepare_crops(f.image.as_ref());
-        self.prepared = Some(Prepared {
-            model,
-            image: if croppable { f.image } else { None },
-        });
-        true
     }
 }
 

@@ -2,8 +2,10 @@
 
 #![allow(dead_code)]
 
+use std::os::fd::AsRawFd;
 use std::path::PathBuf;
 use std::process::Command;
+use std::sync::OnceLock;
 
 use kpe_node::msgs::builtin_interfaces::Time;
 use kpe_node::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -196,18 +198,73 @@ pub fn diagnostics() -> DiagnosticArray {
     }
 }
 
-/// The Python interpreter with the peer packages: `KPE_PYTHON` (as `.ci/run` sets it), or
-/// the project's `.venv`. Tests that need it fail, with this message, when it is missing.
+/// The Python interpreter with the peer packages: `KPE_PYTHON` when set, else a venv the
+/// tests make themselves, once, in `target/tmp/python-peers` from `tests/requirements.txt`
+/// (under a file lock, so test binaries running in parallel share one). It is remade when
+/// the requirements change.
 pub fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("KPE_PYTHON") {
-        return PathBuf::from(p);
+    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
+    PYTHON
+        .get_or_init(|| match std::env::var("KPE_PYTHON") {
+            Ok(p) => PathBuf::from(p),
+            Err(_) => provision_venv(),
+        })
+        .clone()
+}
+
+fn provision_venv() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let dir = root.join("python-peers");
+    let python = dir.join("bin/python");
+    let stamp = dir.join("installed-requirements.txt");
+    let wanted = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/requirements.txt"),
+    )
+    .expect("tests/requirements.txt");
+    let ready = || std::fs::read_to_string(&stamp).is_ok_and(|s| s == wanted) && python.exists();
+    if ready() {
+        return python;
     }
-    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    assert!(
-        venv.exists(),
-        "Python peers not found: set KPE_PYTHON or create .venv with `python3 -m venv .venv && .venv/bin/pip install -r tests/requirements.txt` (what .ci/run does)"
+    std::fs::create_dir_all(&root).expect("target/tmp");
+    let lock = std::fs::File::create(root.join("python-peers.lock")).expect("lock file");
+    // SAFETY: flock on a file descriptor this function owns; released when `lock` closes.
+    let locked = unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) };
+    assert_eq!(locked, 0, "flock: {}", std::io::Error::last_os_error());
+    if ready() {
+        return python;
+    }
+    eprintln!(
+        "kpe_node tests: installing the Python peers (tests/requirements.txt) into {} once",
+        dir.display()
     );
-    venv
+    let _ = std::fs::remove_file(&stamp);
+    if !python.exists() {
+        run_setup(Command::new("python3").args(["-m", "venv"]).arg(&dir));
+    }
+    run_setup(
+        Command::new(&python)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                "-r",
+            ])
+            .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/requirements.txt")),
+    );
+    std::fs::write(&stamp, &wanted).expect("write the venv's stamp");
+    python
+}
+
+fn run_setup(cmd: &mut Command) {
+    let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "setting up the Python peers failed: {cmd:?}\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Runs `tests/peers/<script>` with arguments; panics with its output unless it succeeds.
@@ -231,10 +288,19 @@ pub fn run_peer(script: &str, args: &[&str]) -> String {
 
 /// Runs the `kpe_node` binary: `(exit code, stdout, stderr)`.
 pub fn kpe(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+    run_binary(env!("CARGO_BIN_EXE_kpe_node"), args)
+}
+
+/// Runs the developers' `kpe_bench` binary: `(exit code, stdout, stderr)`.
+pub fn kpe_bench(args: &[&str]) -> (i32, String, String) {
+    run_binary(env!("CARGO_BIN_EXE_kpe_bench"), args)
+}
+
+fn run_binary(path: &str, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(path)
         .args(args)
         .output()
-        .expect("run kpe_node");
+        .unwrap_or_else(|e| panic!("run {path}: {e}"));
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -10,7 +10,9 @@ usage:
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
 """
 
+import json
 import math
+import os
 import sys
 import time
 
@@ -117,6 +119,30 @@ def pv_int(v):
     return T.ParameterValue(type=2, integer_value=v)
 
 
+def pv(v):
+    """A ParameterValue of a JSON scalar, typed as rcl_interfaces does."""
+    if isinstance(v, bool):
+        return T.ParameterValue(type=1, bool_value=v)
+    if isinstance(v, int):
+        return T.ParameterValue(type=2, integer_value=v)
+    if isinstance(v, float):
+        return T.ParameterValue(type=3, double_value=v)
+    return T.ParameterValue(type=4, string_value=v)
+
+
+def check_parameter_table(p, names, path):
+    """The node's services against kpe_node's parameter table (written by the Rust test):
+    every parameter listed, and a change to each start-up one refused."""
+    with open(path) as f:
+        table = json.load(f)
+    assert sorted(names) == sorted(table["names"]), (sorted(names), sorted(table["names"]))
+    for probe in table["start_up"]:
+        res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
+                     T.SetParametersRequest(parameters=[T.Parameter(name=probe["name"], value=pv(probe["value"]))])).results[0]
+        assert not res.successful and "start-up" in res.reason, (probe, res)
+    print(f"parameter table: {len(names)} names, {len(table['start_up'])} start-up refusals", flush=True)
+
+
 def check_frames(enc_r, infos, dets, n, L):
     got = {}
     wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in valid(enc_r.take(N=1000))}) or len(got) >= n), 60)
@@ -152,6 +178,8 @@ def check(n):
     # Parameters: list, get, a refused set (out of range), a refused set (start-up only), a good set.
     names = p.call("list_parameters", T.ListParametersRequest, T.ListParametersResponse, T.ListParametersRequest()).result.names
     assert "num_frequencies" in names and "topics.output" in names, names
+    if os.environ.get("KPE_PARAM_TABLE"):
+        check_parameter_table(p, names, os.environ["KPE_PARAM_TABLE"])
     got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies", "mode"]))
     assert got.values[0].integer_value == 4 and got.values[1].string_value == "sparse", got
     res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,

@@ -11,7 +11,7 @@ use thiserror::Error;
 
 use super::frame_layout::{FrameLayout, KpeFrameHeader, write_records};
 use crate::config::Parameters;
-use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline};
+use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline, ShmCounters, ShmProblem};
 
 /// Slices start this big and double (`AllocationStrategy::PowerOfTwo`) when a frame needs more.
 const INITIAL_SLICE_LEN: usize = 64 * 1024;
@@ -58,15 +58,6 @@ pub enum ShmOutcome {
     Failed,
 }
 
-/// Counters of the shared-memory output.
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
-pub struct ShmCounters {
-    pub frames_sent: u64,
-    pub loan_failures: u64,
-    pub send_failures: u64,
-    pub dead_nodes_cleaned: u64,
-}
-
 pub struct ShmPublisher {
     node: Node<ipc::Service>,
     // The service must outlive its publisher.
@@ -75,7 +66,7 @@ pub struct ShmPublisher {
     sequence: u64,
     last_cleanup: Instant,
     pub counters: ShmCounters,
-    pub last_problem: Option<String>,
+    pub last_problem: Option<ShmProblem>,
 }
 
 impl std::fmt::Debug for ShmPublisher {
@@ -88,7 +79,7 @@ impl std::fmt::Debug for ShmPublisher {
 }
 
 /// The service as both the publisher and a Rust subscriber open it.
-pub(crate) fn open_service(
+pub fn open_service(
     node: &Node<ipc::Service>,
     s: &ShmSettings,
 ) -> Result<PortFactory<ipc::Service, [u8], KpeFrameHeader>, ShmError> {
@@ -116,7 +107,7 @@ pub(crate) fn open_service(
 
 /// An iceoryx2 node that leaves signals to us and logs only errors (unless `IOX2_LOG_LEVEL`
 /// says otherwise).
-pub(crate) fn create_node(name: &str) -> Result<Node<ipc::Service>, ShmError> {
+pub fn create_node(name: &str) -> Result<Node<ipc::Service>, ShmError> {
     set_log_level_from_env_or(LogLevel::Error);
     let name: NodeName = name
         .try_into()
@@ -172,7 +163,10 @@ impl ShmPublisher {
         let sample = match self.publisher.loan_slice_uninit(layout.total) {
             Ok(s) => s,
             Err(e) => {
-                let problem = format!("loan of {} bytes: {e:?}", layout.total);
+                let problem = ShmProblem::Loan {
+                    bytes: layout.total,
+                    reason: format!("{e:?}"),
+                };
                 return self.without_sample(pipeline, before_send, problem);
             }
         };
@@ -188,7 +182,7 @@ impl ShmPublisher {
             Err(e) => {
                 // Only if the service's alignment were wrong; dropping the sample returns it.
                 drop(sample);
-                let problem = format!("sample layout: {e}");
+                let problem = ShmProblem::Layout(e.to_string());
                 return self.without_sample(pipeline, before_send, problem);
             }
         };
@@ -196,7 +190,7 @@ impl ShmPublisher {
         pipeline.encode_prepared(blocks)?;
         match layout.view(sample.payload()) {
             Ok((_, view)) => before_send(pipeline.frame(), view),
-            Err(e) => self.last_problem = Some(format!("sample layout: {e}")),
+            Err(e) => self.last_problem = Some(ShmProblem::Layout(e.to_string())),
         }
         self.sequence += 1;
         match sample.send() {
@@ -206,7 +200,7 @@ impl ShmPublisher {
             }
             Err(e) => {
                 self.counters.send_failures += 1;
-                self.last_problem = Some(format!("send: {e:?}"));
+                self.last_problem = Some(ShmProblem::Send(format!("{e:?}")));
                 Ok(ShmOutcome::Failed)
             }
         }
@@ -218,7 +212,7 @@ impl ShmPublisher {
         &mut self,
         pipeline: &mut Pipeline,
         before_send: F,
-        problem: String,
+        problem: ShmProblem,
     ) -> Result<ShmOutcome, EncodeError>
     where
         F: FnOnce(&EncodedFrame, BlockView<'_>),

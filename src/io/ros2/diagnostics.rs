@@ -4,10 +4,9 @@
 
 use std::time::Duration;
 
-use crate::io::iceoryx2::ShmCounters;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::std_msgs::Header;
-use crate::pipeline::Counters;
+use crate::pipeline::{Counters, Problem, ShmCounters};
 
 /// Inputs silent for this long make the input status WARN (ERROR after 4x).
 pub const STALE_AFTER: Duration = Duration::from_secs(3);
@@ -18,7 +17,7 @@ pub struct Snapshot<'a> {
     pub counters: &'a Counters,
     pub shm: Option<&'a ShmCounters>,
     pub ros2_published: u64,
-    pub last_problem: Option<&'a str>,
+    pub last_problem: Option<&'a Problem>,
 }
 
 /// What the node saw since the last report, and the totals.
@@ -73,14 +72,26 @@ impl DiagnosticsState {
         period: Duration,
         now: &Snapshot<'_>,
     ) -> DiagnosticArray {
-        let (c, shm, ros2_published, last_problem) =
-            (now.counters, now.shm, now.ros2_published, now.last_problem);
-        let secs = period.as_secs_f64().max(1e-3);
-        let rate =
-            |now: u64, before: u64| format!("{:.2}", now.saturating_sub(before) as f64 / secs);
-        let l = &self.last;
+        let p = Period {
+            now: now.counters,
+            last: &self.last,
+            secs: period.as_secs_f64().max(1e-3),
+        };
+        let inputs = self.input_status(node, &p);
+        self.latencies_us.sort_by(f64::total_cmp);
+        let encoding = encoding_status(node, &p, &self.latencies_us, now.last_problem);
+        let outputs = output_status(node, now);
+        self.last = now.counters.clone();
+        self.latencies_us.clear();
+        DiagnosticArray {
+            header,
+            status: vec![inputs, encoding, outputs],
+        }
+    }
 
-        // Inputs.
+    /// Whether detections arrive, and the input rates.
+    fn input_status(&self, node: &str, p: &Period<'_>) -> DiagnosticStatus {
+        let (c, l) = (p.now, p.last);
         let (level, message) = match self.since_detections {
             None => (
                 DiagnosticStatus::WARN,
@@ -96,118 +107,124 @@ impl DiagnosticsState {
             ),
             Some(_) => (DiagnosticStatus::OK, "receiving".to_string()),
         };
-        let inputs = status(
-            level,
-            "inputs",
-            node,
-            message,
-            vec![
-                kv("detections rate (Hz)", rate(c.frames_in, l.frames_in)),
-                kv(
-                    "camera_info rate (Hz)",
-                    rate(c.camera_infos_in, l.camera_infos_in),
-                ),
-                kv("image rate (Hz)", rate(c.images_in, l.images_in)),
-                kv("detections received", c.frames_in),
-                kv("camera_infos received", c.camera_infos_in),
-                kv("images received", c.images_in),
-                kv(
-                    "undecodable inputs",
-                    c.inputs_bad_payload + c.skipped_bad_payload,
-                ),
-            ],
-        );
+        let values = vec![
+            kv("detections rate (Hz)", p.rate(c.frames_in, l.frames_in)),
+            kv(
+                "camera_info rate (Hz)",
+                p.rate(c.camera_infos_in, l.camera_infos_in),
+            ),
+            kv("image rate (Hz)", p.rate(c.images_in, l.images_in)),
+            kv("detections received", c.frames_in),
+            kv("camera_infos received", c.camera_infos_in),
+            kv("images received", c.images_in),
+            kv(
+                "undecodable inputs",
+                c.inputs_bad_payload + c.skipped_bad_payload,
+            ),
+        ];
+        status(level, "inputs", node, message, values)
+    }
+}
 
-        // Encoding.
-        self.latencies_us.sort_by(f64::total_cmp);
-        let pct = |q: f64| {
-            let v = &self.latencies_us;
-            if v.is_empty() {
-                "n/a".to_string()
-            } else {
-                format!("{:.1}", v[((v.len() - 1) as f64 * q).round() as usize])
-            }
-        };
-        let bad_cal = c
-            .skipped_bad_calibration
-            .saturating_sub(l.skipped_bad_calibration);
-        let no_info = c
-            .skipped_no_camera_info
-            .saturating_sub(l.skipped_no_camera_info);
-        let (level, message) = if bad_cal > 0 {
-            (
-                DiagnosticStatus::ERROR,
-                format!(
-                    "{bad_cal} frames skipped for a bad calibration: {}",
-                    last_problem.unwrap_or("")
-                ),
-            )
-        } else if no_info > 0 {
-            (
-                DiagnosticStatus::WARN,
-                format!("{no_info} frames skipped: no camera info"),
-            )
-        } else if c.queue_drops > l.queue_drops {
-            (
-                DiagnosticStatus::WARN,
-                "queues overflowed: oldest inputs dropped".to_string(),
-            )
-        } else {
-            (DiagnosticStatus::OK, "ok".to_string())
-        };
-        let encoding = status(
-            level,
-            "encoding",
-            node,
-            message,
-            vec![
-                kv("frames encoded rate (Hz)", rate(c.frames_out, l.frames_out)),
-                kv("frames encoded", c.frames_out),
-                kv("rois encoded", c.rois_encoded),
-                kv("latency p50 (us)", pct(0.5)),
-                kv("latency max (us)", pct(1.0)),
-                kv("skipped: no camera info", c.skipped_no_camera_info),
-                kv("skipped: bad calibration", c.skipped_bad_calibration),
-                kv("skipped: undecodable detections", c.skipped_bad_payload),
-                kv("skipped: out of order", c.out_of_order),
-                kv("queue drops", c.queue_drops),
-                kv("boxes dropped: non-finite", c.boxes_invalid_nonfinite),
-                kv("boxes dropped: empty", c.boxes_invalid_empty),
-                kv("boxes dropped: over limits", c.boxes_over_limit),
-                kv("frames without crops: no image", c.crops_no_image),
-                kv("frames without crops: not croppable", c.crops_failed),
-            ],
-        );
+/// The counters at both ends of a report's period.
+struct Period<'a> {
+    now: &'a Counters,
+    last: &'a Counters,
+    secs: f64,
+}
 
-        // Outputs.
-        let mut values = vec![kv("ros2 frames published", ros2_published)];
-        let mut level = DiagnosticStatus::OK;
-        let mut message = "ok".to_string();
-        if let Some(s) = shm {
-            values.push(kv("iceoryx2 frames sent", s.frames_sent));
-            values.push(kv("iceoryx2 loan failures", s.loan_failures));
-            values.push(kv("iceoryx2 send failures", s.send_failures));
-            if s.loan_failures + s.send_failures > 0 {
-                level = DiagnosticStatus::WARN;
-                message = "some frames did not reach shared memory".into();
-            }
-        }
-        let outputs = status(level, "outputs", node, message, values);
+impl Period<'_> {
+    fn rate(&self, now: u64, before: u64) -> String {
+        format!("{:.2}", now.saturating_sub(before) as f64 / self.secs)
+    }
+}
 
-        self.last = c.clone();
-        self.latencies_us.clear();
-        DiagnosticArray {
-            header,
-            status: vec![inputs, encoding, outputs],
+/// The `q` quantile of sorted latencies, or "n/a".
+fn quantile(sorted: &[f64], q: f64) -> String {
+    let i = ((sorted.len().saturating_sub(1)) as f64 * q).round() as usize;
+    sorted
+        .get(i)
+        .map_or_else(|| "n/a".to_string(), |v| format!("{v:.1}"))
+}
+
+/// Whether frames are encoded, why not, and the latency.
+fn encoding_status(
+    node: &str,
+    p: &Period<'_>,
+    sorted_latencies_us: &[f64],
+    last_problem: Option<&Problem>,
+) -> DiagnosticStatus {
+    let (c, l) = (p.now, p.last);
+    let bad_cal = c
+        .skipped_bad_calibration
+        .saturating_sub(l.skipped_bad_calibration);
+    let no_info = c
+        .skipped_no_camera_info
+        .saturating_sub(l.skipped_no_camera_info);
+    let (level, message) = if bad_cal > 0 {
+        let why = last_problem.map(ToString::to_string).unwrap_or_default();
+        (
+            DiagnosticStatus::ERROR,
+            format!("{bad_cal} frames skipped for a bad calibration: {why}"),
+        )
+    } else if no_info > 0 {
+        (
+            DiagnosticStatus::WARN,
+            format!("{no_info} frames skipped: no camera info"),
+        )
+    } else if c.queue_drops > l.queue_drops {
+        (
+            DiagnosticStatus::WARN,
+            "queues overflowed: oldest inputs dropped".to_string(),
+        )
+    } else {
+        (DiagnosticStatus::OK, "ok".to_string())
+    };
+    let values = vec![
+        kv(
+            "frames encoded rate (Hz)",
+            p.rate(c.frames_out, l.frames_out),
+        ),
+        kv("frames encoded", c.frames_out),
+        kv("rois encoded", c.rois_encoded),
+        kv("latency p50 (us)", quantile(sorted_latencies_us, 0.5)),
+        kv("latency max (us)", quantile(sorted_latencies_us, 1.0)),
+        kv("skipped: no camera info", c.skipped_no_camera_info),
+        kv("skipped: bad calibration", c.skipped_bad_calibration),
+        kv("skipped: undecodable detections", c.skipped_bad_payload),
+        kv("skipped: out of order", c.out_of_order),
+        kv("queue drops", c.queue_drops),
+        kv("boxes dropped: non-finite", c.boxes_invalid_nonfinite),
+        kv("boxes dropped: empty", c.boxes_invalid_empty),
+        kv("boxes dropped: over limits", c.boxes_over_limit),
+        kv("frames without crops: no image", c.crops_no_image),
+        kv("frames without crops: not croppable", c.crops_failed),
+    ];
+    status(level, "encoding", node, message, values)
+}
+
+/// What reached each output.
+fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
+    let mut values = vec![kv("ros2 frames published", now.ros2_published)];
+    let mut level = DiagnosticStatus::OK;
+    let mut message = "ok".to_string();
+    if let Some(s) = now.shm {
+        values.push(kv("iceoryx2 frames sent", s.frames_sent));
+        values.push(kv("iceoryx2 loan failures", s.loan_failures));
+        values.push(kv("iceoryx2 send failures", s.send_failures));
+        if s.loan_failures + s.send_failures > 0 {
+            level = DiagnosticStatus::WARN;
+            message = "some frames did not reach shared memory".into();
         }
     }
+    status(level, "outputs", node, message, values)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn snap<'a>(c: &'a Counters, published: u64, problem: Option<&'a str>) -> Snapshot<'a> {
+    fn snap<'a>(c: &'a Counters, published: u64, problem: Option<&'a Problem>) -> Snapshot<'a> {
         Snapshot {
             counters: c,
             shm: None,
@@ -240,7 +257,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &snap(&c, 28, Some("K is zero")),
+            &snap(&c, 28, Some(&Problem::Internal("K is zero".into()))),
         );
         assert_eq!(r.status[0].level, DiagnosticStatus::OK);
         assert_eq!(r.status[1].level, DiagnosticStatus::ERROR);

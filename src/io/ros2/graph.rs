@@ -4,9 +4,11 @@
 use std::time::Duration;
 
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
+    Context, ContextOptions, CreateError, MessageTypeName, Name, Node, NodeCreateError, NodeName,
+    NodeOptions, Publisher, QosProfile, Subscription,
     qos::{Durability, History, Reliability, WhenFull},
 };
+use serde::Serialize;
 use thiserror::Error;
 
 use crate::config::{NODE_NAME, QosInput, RosArgs};
@@ -25,8 +27,14 @@ pub enum GraphError {
     BadTopic(String),
     #[error("type name {0:?} is not pkg/msg/Type")]
     BadType(String),
-    #[error("DDS: {0}")]
-    Dds(String),
+    #[error("{what}: {source}")]
+    Create {
+        what: String,
+        #[source]
+        source: CreateError,
+    },
+    #[error("spinner thread: {0}")]
+    Spinner(#[source] std::io::Error),
 }
 
 /// The sensor-data profile of rclcpp (best effort, volatile, keep last 5).
@@ -95,7 +103,7 @@ impl RosGraph {
         options: NodeOptions,
     ) -> Result<Self, GraphError> {
         let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))
-            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
+            .map_err(creating("DDS participant"))?;
         let name = ros
             .node_name
             .clone()
@@ -113,20 +121,65 @@ impl RosGraph {
         })?;
         let mut node = context
             .new_node(node_name, options.enable_rosout(true))
-            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| GraphError::Dds(format!("{e:?}")))?;
+            .map_err(|e| match e {
+                NodeCreateError::DDS(source) => GraphError::Create {
+                    what: "node".into(),
+                    source,
+                },
+                NodeCreateError::BadParameter(reason) => GraphError::BadNodeName {
+                    name: name.clone(),
+                    ns: ns.clone(),
+                    reason,
+                },
+            })?;
+        let spinner = node.spinner().map_err(creating("node spinner"))?;
         std::thread::Builder::new()
             .name("ros2-spinner".into())
             .spawn(move || {
                 let _ = futures::executor::block_on(spinner.spin());
             })
-            .map_err(|e| GraphError::Dds(format!("spinner thread: {e}")))?;
+            .map_err(GraphError::Spinner)?;
         Ok(Self { context, node })
     }
 
     pub fn default_name() -> &'static str {
         NODE_NAME
     }
+
+    /// A subscription to `topic` (a ROS name, already remapped) of type `ty`.
+    pub fn subscription<M: 'static>(
+        &mut self,
+        topic: &str,
+        ty: &str,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, GraphError> {
+        let t = self
+            .node
+            .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
+            .map_err(creating(format!("topic {topic}")))?;
+        self.node
+            .create_subscription(&t, Some(qos))
+            .map_err(creating(format!("subscription to {topic}")))
+    }
+
+    /// A publisher on `topic` (a ROS name, already remapped) of type `ty`.
+    pub fn publisher<M: Serialize>(
+        &mut self,
+        topic: &str,
+        ty: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<M>, GraphError> {
+        let t = self
+            .node
+            .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
+            .map_err(creating(format!("topic {topic}")))?;
+        self.node
+            .create_publisher(&t, Some(qos))
+            .map_err(creating(format!("publisher on {topic}")))
+    }
+}
+
+fn creating(what: impl Into<String>) -> impl FnOnce(CreateError) -> GraphError {
+    let what = what.into();
+    move |source| GraphError::Create { what, source }
 }

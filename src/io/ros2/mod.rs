@@ -1,14 +1,19 @@
-//! The ROS 2 adapter (ros2-client over RustDDS): the node, record, and what they share.
+//! The ROS 2 adapter (ros2-client over RustDDS): the node, record, replay's publishers, and
+//! what they share (the graph, the runtime, the output publisher).
 
 pub mod diagnostics;
 pub mod graph;
 pub mod node;
 mod raw_cdr;
+#[cfg(feature = "mcap")]
 pub mod record;
-pub mod relay;
+#[cfg(feature = "mcap")]
 pub mod replay_publisher;
+mod ros_output;
 pub mod ros_params;
+pub mod runtime;
 
 pub use graph::{GraphError, RosGraph};
 pub use node::{NodeError, run};
 pub use raw_cdr::RawCdr;
+pub use ros_output::RosOutput;

@@ -13,10 +13,11 @@ use futures::stream::{BoxStream, SelectAll, StreamExt};
 use ros2_client::{NodeOptions, Subscription};
 use serde::{Serialize, de::DeserializeOwned};
 
-use super::graph::{RELIABLE_10, RosGraph, SENSOR_DATA, topic_name, type_name};
-use super::node::NodeError;
+use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
+use super::runtime::{Shutdown, block_on};
 use crate::config::{Parameters, QosInput, RosArgs};
-use crate::io::mcap::{QosProfile, Ros2McapWriter};
+use crate::io::mcap::{QosProfile, Ros2McapWriter, WriterError};
+use crate::io::wiring::Topics;
 use crate::msgs::RosMessage;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
@@ -70,10 +71,111 @@ struct Subs {
     diags: Vec<(usize, Subscription<DiagnosticArray>)>,
 }
 
+impl Subs {
+    /// One stream of every subscription's messages, each tagged with its topic's index.
+    fn streams(&self) -> SelectAll<BoxStream<'_, Item>> {
+        let mut all = SelectAll::new();
+        self.infos.iter().for_each(|(i, s)| all.push(stream(s, *i)));
+        self.dets.iter().for_each(|(i, s)| all.push(stream(s, *i)));
+        self.images
+            .iter()
+            .for_each(|(i, s)| all.push(stream(s, *i)));
+        self.outputs
+            .iter()
+            .for_each(|(i, s)| all.push(stream(s, *i)));
+        self.diags.iter().for_each(|(i, s)| all.push(stream(s, *i)));
+        all
+    }
+}
+
 fn now_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error(
+        "cannot record {topic}: kpe_node records its inputs, its output and /diagnostics ({known})"
+    )]
+    UnknownTopic { topic: String, known: String },
+    #[error(transparent)]
+    Graph(#[from] GraphError),
+    #[error(transparent)]
+    Mcap(#[from] WriterError),
+    #[error("runtime: {0}")]
+    Runtime(#[from] std::io::Error),
+}
+
+/// The topics to record with their types: the asked ones (remapped), or the node's three
+/// inputs and its output.
+fn topics_to_record(
+    params: &Parameters,
+    ros: &RosArgs,
+    asked: &[String],
+) -> Result<Vec<(String, &'static str)>, RecordError> {
+    let t = Topics::new(params, ros);
+    let known = [
+        (t.camera_info, CameraInfo::TYPE_NAME),
+        (t.detections, Detection2DArray::TYPE_NAME),
+        (t.image, Image::TYPE_NAME),
+        (t.output, RoiEncodingArray::TYPE_NAME),
+        ("/diagnostics".to_string(), DiagnosticArray::TYPE_NAME),
+    ];
+    if asked.is_empty() {
+        return Ok(known[..4].to_vec());
+    }
+    asked
+        .iter()
+        .map(|a| {
+            let topic = ros.remap(a);
+            match known.iter().find(|(k, _)| *k == topic) {
+                Some((_, ty)) => Ok((topic, *ty)),
+                None => Err(RecordError::UnknownTopic {
+                    topic,
+                    known: known
+                        .iter()
+                        .map(|(k, _)| k.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                }),
+            }
+        })
+        .collect()
+}
+
+/// Subscribes to topic `idx` as the node offers or takes it, and adds its channel.
+fn subscribe(
+    graph: &mut RosGraph,
+    writer: &mut Ros2McapWriter,
+    subs: &mut Subs,
+    (idx, topic, ty): (usize, &str, &str),
+    in_reliable: bool,
+) -> Result<u16, RecordError> {
+    let input = [
+        CameraInfo::TYPE_NAME,
+        Detection2DArray::TYPE_NAME,
+        Image::TYPE_NAME,
+    ]
+    .contains(&ty);
+    // Inputs as the node takes them; outputs reliable, as the node offers them.
+    let (qos, offered) = if input && !in_reliable {
+        (SENSOR_DATA, QosProfile::SENSOR_DATA)
+    } else {
+        (RELIABLE_10, QosProfile::RELIABLE_10)
+    };
+    let channel = writer.add_channel(topic, ty, offered)?;
+    match ty {
+        CameraInfo::TYPE_NAME => subs.infos.push((idx, graph.subscription(topic, ty, qos)?)),
+        Detection2DArray::TYPE_NAME => subs.dets.push((idx, graph.subscription(topic, ty, qos)?)),
+        Image::TYPE_NAME => subs.images.push((idx, graph.subscription(topic, ty, qos)?)),
+        RoiEncodingArray::TYPE_NAME => subs
+            .outputs
+            .push((idx, graph.subscription(topic, ty, qos)?)),
+        _ => subs.diags.push((idx, graph.subscription(topic, ty, qos)?)),
+    }
+    Ok(channel)
 }
 
 pub fn record(
@@ -81,12 +183,8 @@ pub fn record(
     params: &Parameters,
     ros: &RosArgs,
     opts: &RecordOptions,
-) -> Result<RecordSummary, NodeError> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| NodeError::Runtime(format!("tokio: {e}")))?;
-    runtime.block_on(record_async(out, params, ros, opts))
+) -> Result<RecordSummary, RecordError> {
+    block_on(record_async(out, params, ros, opts))
 }
 
 async fn record_async(
@@ -94,134 +192,61 @@ async fn record_async(
     params: &Parameters,
     ros: &RosArgs,
     opts: &RecordOptions,
-) -> Result<RecordSummary, NodeError> {
-    let known = [
-        (ros.remap(&params.topic_camera_info), CameraInfo::TYPE_NAME),
-        (
-            ros.remap(&params.topic_detections),
-            Detection2DArray::TYPE_NAME,
-        ),
-        (ros.remap(&params.topic_image), Image::TYPE_NAME),
-        (ros.remap(&params.topic_output), RoiEncodingArray::TYPE_NAME),
-        ("/diagnostics".to_string(), DiagnosticArray::TYPE_NAME),
-    ];
-    let wanted: Vec<String> = if opts.topics.is_empty() {
-        known[..4].iter().map(|(t, _)| t.clone()).collect()
-    } else {
-        opts.topics.iter().map(|t| ros.remap(t)).collect()
-    };
-    let mut topics = Vec::new();
-    for t in &wanted {
-        let Some((_, ty)) = known.iter().find(|(k, _)| k == t) else {
-            return Err(NodeError::Runtime(format!(
-                "cannot record {t}: kpe_node records its inputs, its output and /diagnostics ({})",
-                known
-                    .iter()
-                    .map(|(k, _)| k.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        };
-        topics.push((t.clone(), *ty));
-    }
-
+) -> Result<RecordSummary, RecordError> {
+    let topics = topics_to_record(params, ros, &opts.topics)?;
     let mut graph = RosGraph::new(ros, "kpe_record", NodeOptions::new())?;
     // 64 KiB chunks: if the recorder is killed, the file is readable up to the last one.
-    let mut writer = Ros2McapWriter::create_with_chunk_size(out, Some(64 * 1024))
-        .map_err(|e| NodeError::Runtime(e.to_string()))?;
+    let mut writer = Ros2McapWriter::create_with_chunk_size(out, Some(64 * 1024))?;
     let in_reliable = params.qos_input == QosInput::Reliable;
     let mut channels = Vec::new();
     let mut subs = Subs::default();
     for (idx, (t, ty)) in topics.iter().enumerate() {
-        let input = *ty == CameraInfo::TYPE_NAME
-            || *ty == Detection2DArray::TYPE_NAME
-            || *ty == Image::TYPE_NAME;
-        // Inputs as the node takes them; outputs reliable, as the node offers them.
-        let (qos, offered) = if input && !in_reliable {
-            (SENSOR_DATA, QosProfile::SENSOR_DATA)
-        } else {
-            (RELIABLE_10, QosProfile::RELIABLE_10)
-        };
-        channels.push(
-            writer
-                .add_channel(t, ty, offered)
-                .map_err(|e| NodeError::Runtime(e.to_string()))?,
-        );
-        let node = &mut graph.node;
-        let topic = node
-            .create_topic(&topic_name(t)?, type_name(ty)?, &qos)
-            .map_err(|e| NodeError::Runtime(format!("topic {t}: {e:?}")))?;
-        let err = |e| NodeError::Runtime(format!("subscription {t}: {e:?}"));
-        match *ty {
-            CameraInfo::TYPE_NAME => subs.infos.push((
-                idx,
-                node.create_subscription(&topic, Some(qos)).map_err(err)?,
-            )),
-            Detection2DArray::TYPE_NAME => subs.dets.push((
-                idx,
-                node.create_subscription(&topic, Some(qos)).map_err(err)?,
-            )),
-            Image::TYPE_NAME => subs.images.push((
-                idx,
-                node.create_subscription(&topic, Some(qos)).map_err(err)?,
-            )),
-            RoiEncodingArray::TYPE_NAME => subs.outputs.push((
-                idx,
-                node.create_subscription(&topic, Some(qos)).map_err(err)?,
-            )),
-            _ => subs.diags.push((
-                idx,
-                node.create_subscription(&topic, Some(qos)).map_err(err)?,
-            )),
-        }
+        let ch = subscribe(
+            &mut graph,
+            &mut writer,
+            &mut subs,
+            (idx, t, ty),
+            in_reliable,
+        )?;
+        channels.push(ch);
     }
-    let mut all: SelectAll<BoxStream<'_, Item>> = SelectAll::new();
-    subs.infos.iter().for_each(|(i, s)| all.push(stream(s, *i)));
-    subs.dets.iter().for_each(|(i, s)| all.push(stream(s, *i)));
-    subs.images
-        .iter()
-        .for_each(|(i, s)| all.push(stream(s, *i)));
-    subs.outputs
-        .iter()
-        .for_each(|(i, s)| all.push(stream(s, *i)));
-    subs.diags.iter().for_each(|(i, s)| all.push(stream(s, *i)));
-
     let mut summary = RecordSummary {
         per_topic: topics.iter().map(|(t, _)| (t.clone(), 0)).collect(),
         ..RecordSummary::default()
     };
-    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .map_err(|e| NodeError::Runtime(format!("SIGTERM handler: {e}")))?;
-    let ctrl_c = tokio::signal::ctrl_c();
-    tokio::pin!(ctrl_c);
-    let deadline = tokio::time::sleep(
-        opts.duration
-            .unwrap_or(Duration::from_secs(u32::MAX.into())),
-    );
+    let names: Vec<&str> = topics.iter().map(|(t, _)| t.as_str()).collect();
+    eprintln!("recording {} to {}", names.join(" "), out.display());
+    write_until_stopped(&subs, &channels, &mut writer, &mut summary, opts.duration).await?;
+    writer.finish()?;
+    Ok(summary)
+}
+
+/// Writes every message received until SIGINT, SIGTERM or the duration.
+async fn write_until_stopped(
+    subs: &Subs,
+    channels: &[u16],
+    writer: &mut Ros2McapWriter,
+    summary: &mut RecordSummary,
+    duration: Option<Duration>,
+) -> Result<(), RecordError> {
+    let mut all = subs.streams();
+    let mut shutdown = Shutdown::new()?;
+    let deadline = tokio::time::sleep(duration.unwrap_or(Duration::from_secs(u32::MAX.into())));
     let mut deadline: Pin<&mut tokio::time::Sleep> = std::pin::pin!(deadline);
-    eprintln!("recording {} to {}", wanted.join(" "), out.display());
     loop {
         tokio::select! {
             Some((idx, item)) = all.next() => match item {
                 Ok((bytes, publish)) => {
                     let log = now_ns();
                     let (Some(ch), Some(count)) = (channels.get(idx), summary.per_topic.get_mut(idx)) else { continue };
-                    writer
-                        .write(*ch, log, if publish == 0 { log } else { publish }, &bytes)
-                        .map_err(|e| NodeError::Runtime(e.to_string()))?;
+                    writer.write(*ch, log, if publish == 0 { log } else { publish }, &bytes)?;
                     count.1 += 1;
                     summary.messages += 1;
                 }
                 Err(_) => summary.undecodable += 1,
             },
-            _ = &mut deadline => break,
-            _ = &mut ctrl_c => break,
-            _ = sigterm.recv() => break,
+            _ = &mut deadline => return Ok(()),
+            _ = shutdown.requested() => return Ok(()),
         }
     }
-    drop(all);
-    writer
-        .finish()
-        .map_err(|e| NodeError::Runtime(e.to_string()))?;
-    Ok(summary)
 }

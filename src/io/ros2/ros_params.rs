@@ -4,28 +4,7 @@
 use ros2_client::ParameterValue;
 use serde_yaml::Value;
 
-use crate::config::{PARAMETER_NAMES, Parameters};
-
-/// Parameters that shape ports, queues or the calibration source: changing them would mean
-/// tearing down subscriptions or dropping queued frames, so a running node refuses them.
-const START_UP_ONLY: &[&str] = &[
-    "topics.image",
-    "topics.camera_info",
-    "topics.detections",
-    "topics.output",
-    "qos.input",
-    "transport.ros2",
-    "transport.iceoryx2",
-    "iceoryx2.service",
-    "iceoryx2.max_subscribers",
-    "iceoryx2.buffer_size",
-    "sync.slop_ms",
-    "sync.queue_size",
-    "camera_info_policy",
-    "camera_info_url",
-    "crops.enabled",
-    "use_sim_time",
-];
+use crate::config::{PARAMETERS, Parameters, spec};
 
 pub fn to_ros(v: &Value) -> ParameterValue {
     match v {
@@ -51,23 +30,23 @@ fn from_ros(v: &ParameterValue) -> Option<Value> {
 
 /// Every parameter with its current value, as the node declares them.
 pub fn declared(p: &Parameters) -> Vec<(&'static str, ParameterValue)> {
-    PARAMETER_NAMES
+    PARAMETERS
         .iter()
-        .filter_map(|n| p.get(n).map(|v| (*n, to_ros(&v))))
+        .map(|s| (s.name, to_ros(&(s.field)(p).to_yaml())))
         .collect()
 }
 
 /// `p` with `name` set to `value`, checked as at start-up; `Err` is the reason given to
 /// `ros2 param set`.
 pub fn apply(p: &Parameters, name: &str, value: &ParameterValue) -> Result<Parameters, String> {
-    if !PARAMETER_NAMES.contains(&name) {
+    let Some(row) = spec(name) else {
         return Err(format!("{name} is not a parameter of this node"));
-    }
+    };
     // Setting a value it already has is always fine (the node's own declarations do that).
     if p.get(name).map(|v| to_ros(&v)).as_ref() == Some(value) {
         return Ok(p.clone());
     }
-    if START_UP_ONLY.contains(&name) {
+    if row.startup_only {
         return Err(format!(
             "{name} takes effect only at start-up: restart the node (with -p {name}:=...) to change it"
         ));
@@ -96,6 +75,6 @@ mod tests {
         assert!(e.contains("not a parameter"), "{e}");
         let e = apply(&p, "encoding", &ParameterValue::String("camconv".into())).unwrap_err();
         assert!(e.contains("camconv"), "{e}");
-        assert_eq!(declared(&p).len(), PARAMETER_NAMES.len());
+        assert_eq!(declared(&p).len(), PARAMETERS.len());
     }
 }

@@ -1,16 +1,15 @@
-//! `kpe_node bench --soak N`: N synthetic frames through the pipeline in one process (CDR in,
+//! `kpe_bench soak N`: N synthetic frames through the pipeline in one process (CDR in,
 //! CDR out, no files), with the resident set size sampled as it goes, to show that memory is
 //! flat after warm-up. Generated on the fly: a million frames would be gigabytes as a file.
 
 use serde::Serialize;
 
-use super::CmdResult;
-use crate::config::Parameters;
-use crate::msgs::RosMessage;
-use crate::msgs::sensor_msgs::CameraInfo;
-use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::Pipeline;
-use crate::synth::{SynthCamera, SynthLog, SynthOptions};
+use kpe_node::config::Parameters;
+use kpe_node::msgs::RosMessage;
+use kpe_node::msgs::sensor_msgs::CameraInfo;
+use kpe_node::msgs::vision_msgs::Detection2DArray;
+use kpe_node::pipeline::Pipeline;
+use kpe_node::synth::{SynthCamera, SynthLog, SynthOptions};
 
 #[derive(Debug, Serialize)]
 pub struct SoakReport {
@@ -47,7 +46,7 @@ pub fn soak(frames: u32) -> anyhow::Result<SoakReport> {
         seed: 7,
         ..SynthOptions::default()
     });
-    let mut pipeline = Pipeline::new(&Parameters::default());
+    let mut pipeline = Pipeline::new(&Parameters::default().pipeline_config());
     let mut out = Vec::new();
     let mut rss = Vec::new();
     let step = u64::from(frames / 10).max(1);
@@ -90,7 +89,7 @@ pub fn soak(frames: u32) -> anyhow::Result<SoakReport> {
     })
 }
 
-pub fn run(frames: u32, json: bool) -> CmdResult {
+pub fn run(frames: u32, json: bool) -> anyhow::Result<()> {
     let r = soak(frames)?;
     if json {
         println!(

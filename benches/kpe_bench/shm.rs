@@ -1,4 +1,4 @@
-//! `kpe_node bench --shm`: latency from an assembled frame to a subscriber holding its
+//! `kpe_bench shm`: latency from an assembled frame to a subscriber holding its
 //! sample, against raw iceoryx2 publish-receive of the same payload sizes, in one run.
 //!
 //! Publisher and subscriber share a thread, so the figures are the work of the path itself
@@ -11,13 +11,12 @@ use anyhow::anyhow;
 use iceoryx2::prelude::*;
 use serde::Serialize;
 
-use super::CmdResult;
-use super::bench::{bench_boxes, kitti_camera};
-use crate::config::{Mode, Parameters};
-use crate::io::iceoryx2::{ShmPublisher, ShmSettings, ShmSubscriber, create_node, open_service};
-use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::vision_msgs::{Detection2D, Detection2DArray};
-use crate::pipeline::Pipeline;
+use kpe_node::commands::bench::{bench_boxes, kitti_camera};
+use kpe_node::config::{Mode, Parameters};
+use kpe_node::io::iceoryx2::{ShmPublisher, ShmSettings, ShmSubscriber, create_node, open_service};
+use kpe_node::msgs::builtin_interfaces::Time;
+use kpe_node::msgs::vision_msgs::{Detection2D, Detection2DArray};
+use kpe_node::pipeline::Pipeline;
 
 /// p50 and p99 in microseconds.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -148,7 +147,7 @@ fn case(params: &Parameters, boxes: usize, iters: usize) -> anyhow::Result<CaseT
     p.iceoryx2_service = settings.service.clone();
     let mut publisher = ShmPublisher::new(&settings)?;
     let subscriber = ShmSubscriber::new(&settings, "kpe_bench_subscriber")?;
-    let mut pipeline = Pipeline::new(&p);
+    let mut pipeline = Pipeline::new(&p.pipeline_config());
     pipeline.push_camera_info(kitti_camera(true));
     let mut total = Vec::with_capacity(iters);
     let mut encode_only = Vec::with_capacity(iters);
@@ -191,7 +190,7 @@ fn case(params: &Parameters, boxes: usize, iters: usize) -> anyhow::Result<CaseT
     })
 }
 
-pub fn run(json: bool) -> CmdResult {
+pub fn run(json: bool) -> anyhow::Result<()> {
     set_log_level_from_env_or(LogLevel::Error);
     let mut raw = Vec::new();
     for (len, iters) in [

@@ -1,0 +1,78 @@
+//! `PipelineConfig`: the few settings the pipeline reads, apart from the node's parameter
+//! table, so the core does not depend on how a front end is configured.
+
+use crate::encoding::{DenseShape, EncodingParams};
+use crate::geometry::LensMode;
+
+/// What each box is encoded into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    #[default]
+    Sparse,
+    Dense,
+    Both,
+}
+
+impl Mode {
+    pub fn sparse(self) -> bool {
+        matches!(self, Mode::Sparse | Mode::Both)
+    }
+    pub fn dense(self) -> bool {
+        matches!(self, Mode::Dense | Mode::Both)
+    }
+}
+
+/// Which CameraInfo a frame uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CameraInfoPolicy {
+    /// Use the latest CameraInfo received (camera info is often latched or slow).
+    #[default]
+    Latest,
+    /// Use only a CameraInfo with the detections' exact stamp.
+    Exact,
+}
+
+/// Everything the pipeline needs to know, checked by whoever built it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PipelineConfig {
+    pub mode: Mode,
+    /// The encodings, with the dense grid already the crop's when crops are on.
+    pub encoding: EncodingParams,
+    pub lens: LensMode,
+    pub image_is_rectified: bool,
+    pub clip_boxes: bool,
+    /// Crops of this grid (the dense grid), or none.
+    pub crops: Option<DenseShape>,
+    pub camera_info_policy: CameraInfoPolicy,
+    pub sync_slop_ms: f64,
+    pub sync_queue_size: u32,
+    pub max_rois: u32,
+    pub max_frame_bytes: u64,
+    /// The largest input message accepted.
+    pub max_message_bytes: u64,
+}
+
+impl Default for PipelineConfig {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Sparse,
+            encoding: EncodingParams::default(),
+            lens: LensMode::Auto,
+            image_is_rectified: false,
+            clip_boxes: true,
+            crops: None,
+            camera_info_policy: CameraInfoPolicy::Latest,
+            sync_slop_ms: 0.0,
+            sync_queue_size: 10,
+            max_rois: 4096,
+            max_frame_bytes: 256 << 20,
+            max_message_bytes: 256 << 20,
+        }
+    }
+}
+
+impl PipelineConfig {
+    pub fn crops_enabled(&self) -> bool {
+        self.crops.is_some()
+    }
+}

@@ -1,0 +1,61 @@
+//! `Problem`: why a frame, an input or an output did not go as it should. The pipeline and
+//! the shared-memory publisher both report through it; diagnostics, rosout and the replay
+//! summary show its one-line text.
+
+use thiserror::Error;
+
+use crate::encoding::CropError;
+use crate::geometry::CalibrationError;
+
+/// Which input a problem concerns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    CameraInfo,
+    Detections,
+    Image,
+}
+
+impl std::fmt::Display for Input {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Input::CameraInfo => "camera info",
+            Input::Detections => "detections",
+            Input::Image => "image",
+        })
+    }
+}
+
+/// The last thing that went wrong, kept for diagnostics.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Problem {
+    /// A payload that does not decode; `reason` is the decoder's own message (the
+    /// pipeline's CDR decoder, or a transport's).
+    #[error("undecodable {input}: {reason}")]
+    Undecodable { input: Input, reason: String },
+    #[error("{input} of {len} bytes skipped: larger than limits.max_message_bytes ({limit})")]
+    TooLarge {
+        input: Input,
+        len: usize,
+        limit: u64,
+    },
+    #[error("bad calibration: {0}")]
+    BadCalibration(CalibrationError),
+    #[error("no crops: {0}")]
+    NoCrops(CropError),
+    /// An encoder refused a buffer the pipeline sized: a bug, reported rather than panicked.
+    #[error("internal: {0}")]
+    Internal(String),
+    #[error("shared memory: {0}")]
+    SharedMemory(ShmProblem),
+}
+
+/// What went wrong with one shared-memory sample (the frame still reached other outputs).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ShmProblem {
+    #[error("loan of {bytes} bytes: {reason}")]
+    Loan { bytes: usize, reason: String },
+    #[error("sample layout: {0}")]
+    Layout(String),
+    #[error("send: {0}")]
+    Send(String),
+}
