@@ -134,6 +134,20 @@ fn diverging(v: f32) -> [u8; 3] {
     [(r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8]
 }
 
+/// Where the picture's parts sit.
+struct Layout {
+    /// Field size, in picture pixels.
+    w: usize,
+    h: usize,
+    /// Left edge and top of the field, top of the code strips.
+    ox: i64,
+    field_y: usize,
+    strip_y: usize,
+    scale: usize,
+}
+
+const CELL_W: usize = 8;
+
 /// Draws the field of `model` (downscaled by `scale`), boxes `a` and `b`, and their sparse
 /// encodings under `params`.
 pub fn encoding_picture(
@@ -147,13 +161,16 @@ pub fn encoding_picture(
         model.width() as usize / scale,
         model.height() as usize / scale,
     );
-    let cell_w = 8usize;
-    let n = params.sparse_len();
-    let strip_w = (n * cell_w).max(w);
-    let width = strip_w.max(w) + 40;
-    let (field_y, strip_y) = (30usize, 30 + h + 30);
-    let height = strip_y + 2 * 50 + 20;
-    let mut c = Canvas::new(width, height, [24, 24, 28]);
+    let strip_w = (params.sparse_len() * CELL_W).max(w);
+    let l = Layout {
+        w,
+        h,
+        ox: 20,
+        field_y: 30,
+        strip_y: 30 + h + 30,
+        scale,
+    };
+    let mut c = Canvas::new(strip_w.max(w) + 40, l.strip_y + 2 * 50 + 20, [24, 24, 28]);
     c.text(
         20,
         10,
@@ -161,22 +178,43 @@ pub fn encoding_picture(
         "KPE FIELD, FISHEYE CAMERA: HUE = VIEW DIRECTION, LINES EVERY 15 DEG",
         [230, 230, 230],
     );
+    draw_field(&mut c, model, &l);
+    let codes =
+        [("A", a), ("B", b)].map(|(label, bx)| box_code(&mut c, model, params, &l, label, bx));
+    // The two sparse encodings as rows of cells: same-looking crops, different codes.
+    for (row, (label, sparse, caption)) in codes.iter().enumerate() {
+        let y = l.strip_y + row * 50;
+        c.text(20, y as i64 + 2, 2, caption, [230, 230, 230]);
+        c.text(4, y as i64 + 22, 3, label, [255, 255, 255]);
+        for (i, v) in sparse.iter().enumerate() {
+            let x = 20 + (i * CELL_W) as i64;
+            c.rect(
+                x,
+                y as i64 + 18,
+                x + CELL_W as i64 - 1,
+                y as i64 + 44,
+                diverging(*v),
+            );
+        }
+    }
+    c
+}
 
-    // The field: hue from the direction of (theta_x, theta_y), brightness from its size,
-    // dark lines on theta_x or theta_y multiples of 15 degrees.
+/// The field: hue from the direction of (theta_x, theta_y), brightness from its size, dark
+/// lines on theta_x or theta_y multiples of 15 degrees, grey outside the lens's domain.
+fn draw_field(c: &mut Canvas, model: &CameraModel, l: &Layout) {
     let step = 15f64.to_radians();
-    let ox = 20i64;
-    for py in 0..h {
-        for px in 0..w {
-            let (u, v) = ((px * scale) as f64 + 0.5, (py * scale) as f64 + 0.5);
+    let px_angle = 1.2 * (l.scale as f64) / model.fx();
+    let near = |t: f64| (t / step - (t / step).round()).abs() * step < px_angle;
+    for py in 0..l.h {
+        for px in 0..l.w {
+            let (u, v) = ((px * l.scale) as f64 + 0.5, (py * l.scale) as f64 + 0.5);
             let ray = model.ray(u, v);
             let (tx, ty) = ray.angles();
             let mag = (tx * tx + ty * ty).sqrt() / std::f64::consts::PI;
             let base = hue(ty.atan2(tx) / std::f64::consts::TAU);
             let light = 0.35 + 0.65 * mag.min(1.0);
             let mut col = base.map(|ch| (0.25 + 0.75 * ch) * light);
-            let px_angle = 1.2 * (scale as f64) / model.fx();
-            let near = |t: f64| (t / step - (t / step).round()).abs() * step < px_angle;
             if near(tx) || near(ty) {
                 col = col.map(|ch| ch * 0.35);
             }
@@ -184,52 +222,40 @@ pub fn encoding_picture(
                 col = [0.3, 0.3, 0.3];
             }
             c.put(
-                ox + px as i64,
-                (field_y + py) as i64,
+                l.ox + px as i64,
+                (l.field_y + py) as i64,
                 col.map(|ch| (ch * 255.0) as u8),
             );
         }
     }
+}
+
+/// Outlines one box on the field and returns its label, sparse encoding and caption.
+fn box_code<'a>(
+    c: &mut Canvas,
+    model: &CameraModel,
+    params: &EncodingParams,
+    l: &Layout,
+    label: &'a str,
+    bx: &PixelBox,
+) -> (&'a str, Vec<f32>, String) {
+    let s = l.scale as f64;
+    let (x0, y0, x1, y1) = (
+        (bx.x_min / s) as i64 + l.ox,
+        (bx.y_min / s) as i64 + l.field_y as i64,
+        (bx.x_max / s) as i64 + l.ox,
+        (bx.y_max / s) as i64 + l.field_y as i64,
+    );
+    c.outline(x0, y0, x1, y1, 2, [255, 255, 255]);
+    c.text(x0 + 4, y0 + 4, 4, label, [255, 255, 255]);
     let mut angles = [0.0f32; 10];
-    let mut codes = Vec::new();
-    for (label, bx) in [("A", a), ("B", b)] {
-        let s = scale as f64;
-        let (x0, y0, x1, y1) = (
-            (bx.x_min / s) as i64 + ox,
-            (bx.y_min / s) as i64 + field_y as i64,
-            (bx.x_max / s) as i64 + ox,
-            (bx.y_max / s) as i64 + field_y as i64,
-        );
-        c.outline(x0, y0, x1, y1, 2, [255, 255, 255]);
-        c.text(x0 + 4, y0 + 4, 4, label, [255, 255, 255]);
-        let mut sparse = vec![0.0f32; n];
-        let _ = encode_sparse(model, bx, params, &mut angles, &mut sparse);
-        let deg = |r: f32| r.to_degrees().round() as i32;
-        codes.push((
-            label,
-            sparse,
-            format!(
-                "{label}: SAME SIZE CROP AT THETA X {:+} Y {:+} DEG. SPARSE KPE (80 VALUES):",
-                deg(angles[0]),
-                deg(angles[1])
-            ),
-        ));
-    }
-    // The two sparse encodings as rows of cells: same-looking crops, different codes.
-    for (row, (label, sparse, caption)) in codes.iter().enumerate() {
-        let y = strip_y + row * 50;
-        c.text(20, y as i64 + 2, 2, caption, [230, 230, 230]);
-        c.text(4, y as i64 + 22, 3, label, [255, 255, 255]);
-        for (i, v) in sparse.iter().enumerate() {
-            let x = 20 + (i * cell_w) as i64;
-            c.rect(
-                x,
-                y as i64 + 18,
-                x + cell_w as i64 - 1,
-                y as i64 + 44,
-                diverging(*v),
-            );
-        }
-    }
-    c
+    let mut sparse = vec![0.0f32; params.sparse_len()];
+    let _ = encode_sparse(model, bx, params, &mut angles, &mut sparse);
+    let deg = |r: f32| r.to_degrees().round() as i32;
+    let caption = format!(
+        "{label}: SAME SIZE CROP AT THETA X {:+} Y {:+} DEG. SPARSE KPE (80 VALUES):",
+        deg(angles[0]),
+        deg(angles[1])
+    );
+    (label, sparse, caption)
 }

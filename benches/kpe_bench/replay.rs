@@ -116,17 +116,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let output = dir.join("output.mcap");
     let (replay_s, _) = best_of(3, || replay(Some(&output)))?;
 
-    let python_s = find_python().and_then(|py| {
-        let script = Path::new("tests/peers/replay_baseline.py");
-        let out = std::process::Command::new(py)
-            .arg(script)
-            .arg(&input)
-            .arg(dir.join("python.mcap"))
-            .output()
-            .ok()?;
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
-        v["seconds"].as_f64()
-    });
+    let python_s = python_baseline(&input, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     let report = ReplayReport {
         frames,
@@ -142,27 +132,43 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!(
-            "replay of {frames} frames x {boxes} boxes, sparse KPE, encodings only (best of 3):"
-        );
-        println!("  read + decode only   {:8.3} s", report.read_decode_s);
-        println!("  + encode (no output) {:8.3} s", report.pipeline_s);
-        println!(
-            "  replay with output   {:8.3} s  ({:.0} ROIs/s)",
-            report.replay_s, report.rois_per_s
-        );
-        println!(
-            "  encoding share of replay time: {:.1}%",
-            100.0 * report.encoding_share
-        );
-        match (report.python_s, report.speedup_vs_python) {
-            (Some(p), Some(x)) => {
-                println!("  Python (mcap-ros2-support + numpy): {p:.3} s, kpe_node {x:.1}x faster")
-            }
-            _ => println!(
-                "  Python baseline skipped (no KPE_PYTHON, and no target/tmp/python-peers from the tests)"
-            ),
-        }
+        print_table(&report);
     }
     Ok(())
+}
+
+/// Seconds the Python pipeline takes for the same log, when a Python with the peers is found.
+fn python_baseline(input: &Path, dir: &Path) -> Option<f64> {
+    let py = find_python()?;
+    let out = std::process::Command::new(py)
+        .arg("tests/peers/replay_baseline.py")
+        .arg(input)
+        .arg(dir.join("python.mcap"))
+        .output()
+        .ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
+    v["seconds"].as_f64()
+}
+
+fn print_table(report: &ReplayReport) {
+    let (frames, boxes) = (report.frames, report.boxes_per_frame);
+    println!("replay of {frames} frames x {boxes} boxes, sparse KPE, encodings only (best of 3):");
+    println!("  read + decode only   {:8.3} s", report.read_decode_s);
+    println!("  + encode (no output) {:8.3} s", report.pipeline_s);
+    println!(
+        "  replay with output   {:8.3} s  ({:.0} ROIs/s)",
+        report.replay_s, report.rois_per_s
+    );
+    println!(
+        "  encoding share of replay time: {:.1}%",
+        100.0 * report.encoding_share
+    );
+    match (report.python_s, report.speedup_vs_python) {
+        (Some(p), Some(x)) => {
+            println!("  Python (mcap-ros2-support + numpy): {p:.3} s, kpe_node {x:.1}x faster")
+        }
+        _ => println!(
+            "  Python baseline skipped (no KPE_PYTHON, and no target/tmp/python-peers from the tests)"
+        ),
+    }
 }

@@ -61,65 +61,93 @@ struct ChannelStats {
 pub fn run(path: &Path, max_record_bytes: usize) -> CmdResult {
     let log = InputLog::open(path, max_record_bytes)?;
     for file in &log.files {
-        println!("{}  ({} bytes)", file.path.display(), file.len);
-        let mut channels: std::collections::BTreeMap<u16, ChannelStats> = Default::default();
-        let (mut messages, mut first, mut last) = (0u64, u64::MAX, 0u64);
-        let mut damage = None;
-        for m in file.messages(max_record_bytes)? {
-            let m = match m {
-                Ok(m) => m,
-                Err(e) => {
-                    damage = Some(e.to_string());
-                    break;
-                }
-            };
-            messages += 1;
-            (first, last) = (first.min(m.log_time), last.max(m.log_time));
-            let c = channels
-                .entry(m.channel.id)
-                .or_insert_with(|| ChannelStats {
-                    topic: m.channel.topic.clone(),
-                    type_name: m
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map_or("-".into(), |s| s.name.clone()),
-                    first: m.log_time,
-                    ..ChannelStats::default()
-                });
-            c.count += 1;
-            c.last = m.log_time;
-        }
-        let (chunks, chunk_damage) = chunk_scan(file, max_record_bytes);
-        let secs = last.saturating_sub(first.min(last)) as f64 / 1e9;
-        println!(
-            "  {messages} messages over {secs:.3} s, {} channels, {chunks} chunks",
-            channels.len()
-        );
-        if let Some(d) = damage.or(chunk_damage) {
-            println!(
-                "  the file is cut short or damaged ({d}): recovered {messages} messages in {chunks} complete chunks; the rest is lost"
-            );
-            println!("  `kpe_node replay` reads what was recovered (and writes a finalised file)");
-        }
-        println!(
-            "  {:<28} {:<36} {:>8} {:>9}",
-            "topic", "type", "count", "rate Hz"
-        );
-        for c in channels.values() {
-            let secs = c.last.saturating_sub(c.first) as f64 / 1e9;
-            let rate = if secs > 0.0 && c.count > 1 {
-                (c.count - 1) as f64 / secs
-            } else {
-                0.0
-            };
-            println!(
-                "  {:<28} {:<36} {:>8} {:>9.2}",
-                c.topic, c.type_name, c.count, rate
-            );
-        }
+        print_file(file, max_record_bytes)?;
     }
-    // One decoded encoding, to show what the output looks like.
+    print_sample(&log);
+    Ok(())
+}
+
+/// What one pass over a file's messages found.
+#[derive(Default)]
+struct FileScan {
+    channels: std::collections::BTreeMap<u16, ChannelStats>,
+    messages: u64,
+    first: Option<u64>,
+    last: u64,
+    damage: Option<String>,
+}
+
+fn scan_messages(file: &LogFile, max_record_bytes: usize) -> anyhow::Result<FileScan> {
+    let mut s = FileScan::default();
+    for m in file.messages(max_record_bytes)? {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                s.damage = Some(e.to_string());
+                break;
+            }
+        };
+        s.messages += 1;
+        s.first = Some(s.first.map_or(m.log_time, |f| f.min(m.log_time)));
+        s.last = s.last.max(m.log_time);
+        let c = s
+            .channels
+            .entry(m.channel.id)
+            .or_insert_with(|| ChannelStats {
+                topic: m.channel.topic.clone(),
+                type_name: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map_or("-".into(), |s| s.name.clone()),
+                first: m.log_time,
+                ..ChannelStats::default()
+            });
+        c.count += 1;
+        c.last = m.log_time;
+    }
+    Ok(s)
+}
+
+fn print_file(file: &LogFile, max_record_bytes: usize) -> anyhow::Result<()> {
+    println!("{}  ({} bytes)", file.path.display(), file.len);
+    let s = scan_messages(file, max_record_bytes)?;
+    let (chunks, chunk_damage) = chunk_scan(file, max_record_bytes);
+    let first = s.first.unwrap_or(s.last);
+    let secs = s.last.saturating_sub(first) as f64 / 1e9;
+    println!(
+        "  {} messages over {secs:.3} s, {} channels, {chunks} chunks",
+        s.messages,
+        s.channels.len()
+    );
+    if let Some(d) = s.damage.or(chunk_damage) {
+        println!(
+            "  the file is cut short or damaged ({d}): recovered {} messages in {chunks} complete chunks; the rest is lost",
+            s.messages
+        );
+        println!("  `kpe_node replay` reads what was recovered (and writes a finalised file)");
+    }
+    println!(
+        "  {:<28} {:<36} {:>8} {:>9}",
+        "topic", "type", "count", "rate Hz"
+    );
+    for c in s.channels.values() {
+        let secs = c.last.saturating_sub(c.first) as f64 / 1e9;
+        let rate = if secs > 0.0 && c.count > 1 {
+            (c.count - 1) as f64 / secs
+        } else {
+            0.0
+        };
+        println!(
+            "  {:<28} {:<36} {:>8} {:>9.2}",
+            c.topic, c.type_name, c.count, rate
+        );
+    }
+    Ok(())
+}
+
+/// The first encodings message with ROIs, and how many could not be decoded before it.
+fn first_encodings(log: &InputLog) -> (Option<RoiEncodingArray>, u64) {
     let mut sample: Option<RoiEncodingArray> = None;
     let mut undecodable = 0u64;
     log.for_each_message(|m| -> Result<(), std::convert::Infallible> {
@@ -138,46 +166,49 @@ pub fn run(path: &Path, max_record_bytes: usize) -> CmdResult {
         Ok(())
     })
     .ok();
-    match sample {
-        Some(a) => {
-            println!(
-                "\nfirst {} message with ROIs: stamp {}.{:09}, {} ROIs, {}x{}, fx {:.3} fy {:.3} cx {:.3} cy {:.3}, encoding {} L={} layout {} model {:?}",
-                RoiEncodingArray::TYPE_NAME,
-                a.header.stamp.sec,
-                a.header.stamp.nanosec,
-                a.rois.len(),
-                a.image_width,
-                a.image_height,
-                a.fx,
-                a.fy,
-                a.cx,
-                a.cy,
-                a.encoding,
-                a.num_frequencies,
-                a.dense_layout,
-                a.distortion_model
-            );
-            let r = &a.rois[0];
-            println!(
-                "  roi {:?}: box [{:.2}, {:.2}, {:.2}, {:.2}] clipped {} angles {:?}",
-                r.id, r.x_min, r.y_min, r.x_max, r.y_max, r.clipped, r.angles
-            );
-            let head: Vec<f32> = r.sparse.iter().take(8).copied().collect();
-            println!(
-                "  sparse: {} values, first {:?}; dense: {}x{}x{} ({} values)",
-                r.sparse.len(),
-                head,
-                r.dense_channels,
-                r.dense_height,
-                r.dense_width,
-                r.dense.len()
-            );
+    (sample, undecodable)
+}
+
+/// One decoded encoding, to show what the output looks like.
+fn print_sample(log: &InputLog) {
+    let (sample, undecodable) = first_encodings(log);
+    let name = RoiEncodingArray::TYPE_NAME;
+    let Some(a) = sample else {
+        match undecodable {
+            0 => println!("\nno {name} messages with ROIs"),
+            n => println!("\n{n} {name} messages could not be decoded"),
         }
-        None if undecodable > 0 => println!(
-            "\n{undecodable} {} messages could not be decoded",
-            RoiEncodingArray::TYPE_NAME
-        ),
-        None => println!("\nno {} messages with ROIs", RoiEncodingArray::TYPE_NAME),
-    }
-    Ok(())
+        return;
+    };
+    println!(
+        "\nfirst {name} message with ROIs: stamp {}.{:09}, {} ROIs, {}x{}, fx {:.3} fy {:.3} cx {:.3} cy {:.3}, encoding {} L={} layout {} model {:?}",
+        a.header.stamp.sec,
+        a.header.stamp.nanosec,
+        a.rois.len(),
+        a.image_width,
+        a.image_height,
+        a.fx,
+        a.fy,
+        a.cx,
+        a.cy,
+        a.encoding,
+        a.num_frequencies,
+        a.dense_layout,
+        a.distortion_model
+    );
+    let Some(r) = a.rois.first() else { return };
+    println!(
+        "  roi {:?}: box [{:.2}, {:.2}, {:.2}, {:.2}] clipped {} angles {:?}",
+        r.id, r.x_min, r.y_min, r.x_max, r.y_max, r.clipped, r.angles
+    );
+    let head: Vec<f32> = r.sparse.iter().take(8).copied().collect();
+    println!(
+        "  sparse: {} values, first {:?}; dense: {}x{}x{} ({} values)",
+        r.sparse.len(),
+        head,
+        r.dense_channels,
+        r.dense_height,
+        r.dense_width,
+        r.dense.len()
+    );
 }

@@ -188,6 +188,45 @@ impl<'a> CropSource<'a> {
             .into());
         }
         let CropScratch { taps, row, gather } = scratch;
+        let (lo, hi) = self.column_taps(b, shape, taps);
+        let bpp = self.format.bytes_per_pixel();
+        let span = (hi - lo + 1) * self.format.channels();
+        // Four spare floats: the vector blend reads four channels from any tap.
+        row.resize(span + 4, 0.0);
+        let gathered =
+            self.format != PixelFormat::Mono16 && gather.build(taps, self.format.channels(), span);
+        let hm = (self.height - 1) as f64;
+        for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
+            let y = sample(
+                b.y_min,
+                b.y_max,
+                shape.height,
+                i as u32,
+                shape.align_corners,
+            );
+            let t = Tap::new(y, hm);
+            let bytes = lo * bpp..(hi + 1) * bpp;
+            let (Some(r0), Some(r1)) = (
+                self.data
+                    .get(t.i0 * self.step..)
+                    .and_then(|r| r.get(bytes.clone())),
+                self.data.get(t.i1 * self.step..).and_then(|r| r.get(bytes)),
+            ) else {
+                continue; // unreachable after CropSource::new's checks
+            };
+            self.vertical_pass(r0, r1, t.w, row);
+            if gathered && gather.blend(row, out_row) {
+                continue;
+            }
+            self.horizontal_pass(row, taps, out_row);
+        }
+        Ok(())
+    }
+
+    /// The horizontal taps of the crop's columns, relative to the source span they read
+    /// (in channel units); returns the span's first and last source column.
+    #[inline(always)]
+    fn column_taps(&self, b: &PixelBox, shape: &DenseShape, taps: &mut Vec<Tap>) -> (usize, usize) {
         taps.clear();
         let wm = (self.width - 1) as f64;
         taps.extend((0..shape.width).map(|j| {
@@ -199,83 +238,62 @@ impl<'a> CropSource<'a> {
         let lo = taps.iter().map(|t| t.i0).min().unwrap_or(0);
         let hi = taps.iter().map(|t| t.i1).max().unwrap_or(0);
         let ch = self.format.channels();
-        let bpp = self.format.bytes_per_pixel();
-        // Tap indices relative to the span, in channel units.
         for t in taps.iter_mut() {
             t.i0 = (t.i0 - lo) * ch;
             t.i1 = (t.i1 - lo) * ch;
         }
-        let span = (hi - lo + 1) * ch;
-        // Four spare floats: the vector blend reads four channels from any tap.
-        row.resize(span + 4, 0.0);
-        let gathered = self.format != PixelFormat::Mono16 && gather.build(taps, ch, span);
-        let hm = (self.height - 1) as f64;
-        for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
-            let t = Tap::new(
-                sample(
-                    b.y_min,
-                    b.y_max,
-                    shape.height,
-                    i as u32,
-                    shape.align_corners,
-                ),
-                hm,
-            );
-            let bytes = lo * bpp..(hi + 1) * bpp;
-            let (Some(r0), Some(r1)) = (
-                self.data
-                    .get(t.i0 * self.step..)
-                    .and_then(|r| r.get(bytes.clone())),
-                self.data.get(t.i1 * self.step..).and_then(|r| r.get(bytes)),
-            ) else {
-                continue; // unreachable after CropSource::new's checks
+        (lo, hi)
+    }
+
+    /// Rows `r0` and `r1` blended with weight `w` into `row`, one float per channel.
+    #[inline(always)]
+    fn vertical_pass(&self, r0: &[u8], r1: &[u8], w: f32, row: &mut [f32]) {
+        if self.format == PixelFormat::Mono16 {
+            let be = self.big_endian;
+            let px = |p: &[u8]| {
+                f32::from(if be {
+                    u16::from_be_bytes([p[0], p[1]])
+                } else {
+                    u16::from_le_bytes([p[0], p[1]])
+                })
             };
-            if self.format == PixelFormat::Mono16 {
-                let be = self.big_endian;
-                let px = |p: &[u8]| {
-                    f32::from(if be {
-                        u16::from_be_bytes([p[0], p[1]])
+            for ((d, a), b) in row
+                .iter_mut()
+                .zip(r0.chunks_exact(2))
+                .zip(r1.chunks_exact(2))
+            {
+                let (a, b) = (px(a), px(b));
+                *d = a + w * (b - a);
+            }
+        } else {
+            for ((d, a), b) in row.iter_mut().zip(r0).zip(r1) {
+                let (a, b) = (f32::from(*a), f32::from(*b));
+                *d = a + w * (b - a);
+            }
+        }
+    }
+
+    /// The blended row sampled at the column taps into one output row.
+    #[inline(always)]
+    fn horizontal_pass(&self, row: &[f32], taps: &[Tap], out_row: &mut [u8]) {
+        match self.format {
+            PixelFormat::Mono8 => blend_row::<1>(row, taps, out_row),
+            PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row_x4::<3>(row, taps, out_row),
+            PixelFormat::Rgba8 | PixelFormat::Bgra8 => blend_row_x4::<4>(row, taps, out_row),
+            PixelFormat::Mono16 => {
+                for (px, t) in out_row.chunks_exact_mut(2).zip(taps.iter()) {
+                    let (Some(a), Some(b)) = (row.get(t.i0), row.get(t.i1)) else {
+                        continue;
+                    };
+                    let v = round_bits(a + t.w * (b - a)) as u16;
+                    px.copy_from_slice(&if self.big_endian {
+                        v.to_be_bytes()
                     } else {
-                        u16::from_le_bytes([p[0], p[1]])
-                    })
-                };
-                for ((d, a), b) in row
-                    .iter_mut()
-                    .zip(r0.chunks_exact(2))
-                    .zip(r1.chunks_exact(2))
-                {
-                    let (a, b) = (px(a), px(b));
-                    *d = a + t.w * (b - a);
-                }
-            } else {
-                for ((d, a), b) in row.iter_mut().zip(r0).zip(r1) {
-                    let (a, b) = (f32::from(*a), f32::from(*b));
-                    *d = a + t.w * (b - a);
-                }
-            }
-            if gathered && gather.blend(row, out_row) {
-                continue;
-            }
-            match self.format {
-                PixelFormat::Mono8 => blend_row::<1>(row, taps, out_row),
-                PixelFormat::Rgb8 | PixelFormat::Bgr8 => blend_row_x4::<3>(row, taps, out_row),
-                PixelFormat::Rgba8 | PixelFormat::Bgra8 => blend_row_x4::<4>(row, taps, out_row),
-                PixelFormat::Mono16 => {
-                    for (px, t) in out_row.chunks_exact_mut(2).zip(taps.iter()) {
-                        let (Some(a), Some(b)) = (row.get(t.i0), row.get(t.i1)) else {
-                            continue;
-                        };
-                        let v = round_bits(a + t.w * (b - a)) as u16;
-                        px.copy_from_slice(&if self.big_endian {
-                            v.to_be_bytes()
-                        } else {
-                            v.to_le_bytes()
-                        });
-                    }
+                        v.to_le_bytes()
+                    });
                 }
             }
         }
-        Ok(())
     }
 }
 

@@ -155,23 +155,8 @@ fn sparse_batch(
     if !sparse.is_empty() {
         check_len(sparse, len * boxes.len())?;
     }
-    let mut stats = EncodeStats::default();
     if !(model.is_pinhole() && params.kind == EncodingKind::Kpe) {
-        for (i, b) in boxes.iter().enumerate() {
-            let sp = if sparse.is_empty() {
-                &mut [][..]
-            } else {
-                &mut sparse[i * len..][..len]
-            };
-            stats.add(encode_sparse(
-                model,
-                b,
-                params,
-                &mut angles[i * 10..][..10],
-                sp,
-            )?);
-        }
-        return Ok(stats);
+        return sparse_each(model, boxes, params, angles, sparse);
     }
     let corners = params.sparse_points == SparsePoints::CenterCorners;
     let l = params.num_frequencies as usize;
@@ -187,24 +172,7 @@ fn sparse_batch(
         for (b, tt) in group.iter().zip(t.chunks_exact_mut(6)) {
             pinhole_slopes(model, b, tt);
         }
-        for i in 0..N {
-            // The angle in f32 (its output type): r = sqrt(1 + t^2), angle = 2 atan(t / (1 + r)).
-            let t32 = t[i] as f32;
-            let r32 = (1.0 + t32 * t32).sqrt();
-            q[i] = t32 / (1.0 + r32);
-            // cos(atan t) = 1/r in f64: the f32 reciprocal refined by two Newton steps for
-            // 1/sqrt(x), each squaring the relative error (1e-7 -> 1e-14 -> f64 rounding).
-            let x = 1.0 + t[i] * t[i];
-            let mut h = f64::from(1.0 / r32);
-            h *= 1.5 - 0.5 * x * h * h;
-            h *= 1.5 - 0.5 * x * h * h;
-            cos[i] = h;
-            sin[i] = t[i] * h;
-        }
-        // All lanes' angles in one vectorisable loop, then gathered per box.
-        for qi in q.iter_mut() {
-            *qi = 2.0 * atan_unit_f32(*qi);
-        }
+        pinhole_lanes(&t, &mut q, &mut sin, &mut cos);
         for (a, ang) in q
             .chunks_exact(6)
             .zip(angle_chunks.by_ref())
@@ -224,7 +192,59 @@ fn sparse_batch(
             write_pinhole_rungs(&mut sv, &mut cv, l, corners, out);
         }
     }
+    Ok(EncodeStats::default())
+}
+
+/// Every box through the general path (distortion, or another encoding).
+#[inline(always)]
+fn sparse_each(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    angles: &mut [f32],
+    sparse: &mut [f32],
+) -> Result<EncodeStats, OutputLenError> {
+    let len = params.sparse_len();
+    let mut stats = EncodeStats::default();
+    for (i, b) in boxes.iter().enumerate() {
+        let sp = if sparse.is_empty() {
+            &mut [][..]
+        } else {
+            &mut sparse[i * len..][..len]
+        };
+        stats.add(encode_sparse(
+            model,
+            b,
+            params,
+            &mut angles[i * 10..][..10],
+            sp,
+        )?);
+    }
     Ok(stats)
+}
+
+/// Each lane's slope `t` to its f32 half-angle argument `q` (then its angle), and the f64
+/// sine and cosine of `atan t`, in loops the compiler vectorises.
+#[inline(always)]
+fn pinhole_lanes(t: &[f64; N], q: &mut [f32; N], sin: &mut [f64; N], cos: &mut [f64; N]) {
+    for i in 0..N {
+        // The angle in f32 (its output type): r = sqrt(1 + t^2), angle = 2 atan(t / (1 + r)).
+        let t32 = t[i] as f32;
+        let r32 = (1.0 + t32 * t32).sqrt();
+        q[i] = t32 / (1.0 + r32);
+        // cos(atan t) = 1/r in f64: the f32 reciprocal refined by two Newton steps for
+        // 1/sqrt(x), each squaring the relative error (1e-7 -> 1e-14 -> f64 rounding).
+        let x = 1.0 + t[i] * t[i];
+        let mut h = f64::from(1.0 / r32);
+        h *= 1.5 - 0.5 * x * h * h;
+        h *= 1.5 - 0.5 * x * h * h;
+        cos[i] = h;
+        sin[i] = t[i] * h;
+    }
+    // All lanes' angles in one vectorisable loop, then gathered per box.
+    for qi in q.iter_mut() {
+        *qi = 2.0 * atan_unit_f32(*qi);
+    }
 }
 
 /// The ladder of one pinhole box's six distinct slopes `[xc, x0, x1, yc, y0, y1]`, kept in
