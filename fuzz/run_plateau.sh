@@ -4,6 +4,8 @@
 # counts as plateaued when no new coverage was found during the last quarter of the run.
 # Built with -O -a: optimised, with debug assertions and overflow checks, so that an integer
 # overflow (in kpe_node or a dependency) is a crash here rather than a silent wrap.
+# New inputs go to $KPE_FUZZ_CORPUS/TARGET (default fuzz/grown/TARGET, outside git); the
+# seeds in fuzz/corpus/TARGET are only read.
 #   fuzz/run_plateau.sh TARGET SECONDS [TAG]   (log: fuzz/logs/TARGET.plateau[.TAG].log)
 set -u
 cd "$(dirname "$0")/.."
@@ -18,8 +20,10 @@ case "$target" in
   calibration) cat fuzz/dicts/yaml.dict fuzz/dicts/calibration.dict >"fuzz/logs/$target.dict" ;;
 esac
 [ -f "fuzz/logs/$target.dict" ] && dict=(-dict="fuzz/logs/$target.dict")
+grown="${KPE_FUZZ_CORPUS:-fuzz/grown}/$target"
+mkdir -p "$grown"
 start=$(date +%s)
-nice -n 19 cargo fuzz run -O -a "$target" -- -max_total_time="$secs" -max_len=65536 \
+nice -n 19 cargo fuzz run -O -a "$target" "$grown" "fuzz/corpus/$target" -- -max_total_time="$secs" -max_len=65536 \
   -print_final_stats=1 "${dict[@]}" 2>&1 | while IFS= read -r line; do
     printf '%d %s\n' "$(( $(date +%s) - start ))" "$line"
   done >"$log"

@@ -9,7 +9,7 @@
 pub mod commands;
 pub mod config;
 pub mod encoding;
-#[cfg(feature = "mcap")]
+#[cfg(all(feature = "ros2", feature = "iceoryx2", feature = "mcap"))]
 pub mod fuzzing;
 pub mod geometry;
 pub mod io;

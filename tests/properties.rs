@@ -9,6 +9,7 @@ use kpe_node::encoding::{
 use kpe_node::geometry::{CalibrationError, CameraModel, LensMode, PixelBox};
 use kpe_node::msgs::sensor_msgs::{CameraInfo, RegionOfInterest};
 use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
 
 #[derive(Debug, Clone)]
 struct Cam {
@@ -237,85 +238,208 @@ impl Reference {
         t * (1.0 + k[0] * t.powi(2) + k[1] * t.powi(4) + k[2] * t.powi(6) + k[3] * t.powi(8))
     }
 
-    /// The ray by damped fixed-point iteration (radial-tangential) or bisection (fisheye);
-    /// `None` where the reference cannot vouch for a unique physical answer.
-    fn ray(&self, u: f64, v: f64) -> Option<[f64; 3]> {
-        let (xd, yd) = ((u - self.cx) / self.fx, (v - self.cy) / self.fy);
-        if self.d.iter().all(|k| *k == 0.0) {
-            return Some([xd, yd, 1.0]);
-        }
-        if self.model == "equidistant" {
-            let rd = xd.hypot(yd);
-            if rd == 0.0 {
-                return Some([0.0, 0.0, 1.0]);
-            }
-            // Bisection on [0, pi] where theta_d is increasing; give up if it is not monotonic.
-            let mut t_max = 0.0;
-            while t_max < std::f64::consts::PI
-                && self.fisheye_theta_d(t_max + 1e-3) > self.fisheye_theta_d(t_max)
-            {
-                t_max += 1e-3;
-            }
-            // Rays end at the backward axis: angles past pi wrap around.
-            let t_max = t_max.min(std::f64::consts::PI);
-            if self.fisheye_theta_d(t_max) <= rd * (1.0 + 1e-9) {
-                return None;
-            }
-            let (mut lo, mut hi) = (0.0, t_max);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if self.fisheye_theta_d(mid) < rd {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            let t = 0.5 * (lo + hi);
-            return Some([t.sin() * xd / rd, t.sin() * yd / rd, t.cos()]);
-        }
-        // The physical branch ends where the radial profile r * radial(r^2) stops rising.
-        let profile = |r: f64| {
-            // Tangential terms aside: the radial part alone.
-            let mut k = [0.0; 8];
-            k[..self.d.len()].copy_from_slice(&self.d);
-            let r2 = r * r;
-            r * (1.0 + k[0] * r2 + k[1] * r2.powi(2) + k[4] * r2.powi(3))
-                / (1.0 + k[5] * r2 + k[6] * r2.powi(2) + k[7] * r2.powi(3))
+    /// The radial profile `r * radial(r^2)` (tangential terms aside), its numerator and
+    /// denominator polynomials in `s = r^2` with their derivatives.
+    fn radial_parts(&self, r: f64) -> (f64, f64, f64, f64) {
+        let mut k = [0.0; 8];
+        k[..self.d.len()].copy_from_slice(&self.d);
+        let s = r * r;
+        let n = 1.0 + k[0] * s + k[1] * s * s + k[4] * s * s * s;
+        let d = 1.0 + k[5] * s + k[6] * s * s + k[7] * s * s * s;
+        let dn = k[0] + 2.0 * k[1] * s + 3.0 * k[4] * s * s;
+        let dd = k[5] + 2.0 * k[6] * s + 3.0 * k[7] * s * s;
+        (n, d, dn, dd)
+    }
+
+    fn profile(&self, r: f64) -> f64 {
+        let (n, d, _, _) = self.radial_parts(r);
+        r * n / d
+    }
+
+    /// SPEC §2's fold: the first `r` in (0, 100] where the profile's slope
+    /// `(N D + 2 s (N' D - N D')) / D^2` is <= 0 or the denominator is <= 0; infinity if none.
+    /// A scan, then bisection to f64 resolution.
+    fn r_fold(&self) -> f64 {
+        let bad = |r: f64| {
+            let (n, d, dn, dd) = self.radial_parts(r);
+            let s = r * r;
+            d <= 0.0 || n * d + 2.0 * s * (dn * d - n * dd) <= 0.0
         };
-        let mut r_fold = 0.0;
-        while r_fold < 50.0 && profile(r_fold + 1e-4) > profile(r_fold) {
-            r_fold += 1e-4;
+        let step = 1e-3;
+        let mut r = step;
+        while r <= 100.0 && !bad(r) {
+            r += step;
         }
-        let rd = xd.hypot(yd);
-        if rd == 0.0 {
-            return Some([0.0, 0.0, 1.0]);
+        if r > 100.0 {
+            return f64::INFINITY;
         }
-        if rd >= profile(r_fold) {
-            return None;
-        }
-        // Bisection for the radial-only answer, then damped fixed-point polishing.
-        let (mut lo, mut hi) = (0.0, r_fold);
+        let (mut lo, mut hi) = (r - step, r);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
-            if profile(mid) < rd {
+            if bad(mid) { hi = mid } else { lo = mid }
+        }
+        // The last good point: at a vanishing denominator the profile is still finite there
+        // (it grows without bound towards the fold).
+        lo
+    }
+
+    /// SPEC §2's fisheye fold: the first theta in (0, pi] where d theta_d / d theta <= 0.
+    fn theta_fold(&self) -> f64 {
+        let k = &self.d;
+        let bad = |t: f64| {
+            let t2 = t * t;
+            1.0 + 3.0 * k[0] * t2
+                + 5.0 * k[1] * t2 * t2
+                + 7.0 * k[2] * t2.powi(3)
+                + 9.0 * k[3] * t2.powi(4)
+                <= 0.0
+        };
+        let pi = std::f64::consts::PI;
+        let step = 1e-3;
+        let mut t = step;
+        while t < pi && !bad(t) {
+            t += step;
+        }
+        if t >= pi {
+            return pi;
+        }
+        let (mut lo, mut hi) = (t - step, t);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if bad(mid) { hi = mid } else { lo = mid }
+        }
+        hi
+    }
+
+    /// The ray of pixel `(u, v)` by SPEC §2: the physical inverse (bisection for the fisheye,
+    /// bisection then damped fixed-point iteration for radial-tangential), or the fold's edge
+    /// in the point's direction beyond it; `Unsure` where this reference cannot vouch for
+    /// either (within a hair of the fold, or where its own iteration does not settle).
+    fn ray(&self, u: f64, v: f64) -> RefRay {
+        let (xd, yd) = ((u - self.cx) / self.fx, (v - self.cy) / self.fy);
+        let rd = xd.hypot(yd);
+        if self.d.iter().all(|k| *k == 0.0) {
+            return RefRay::Physical([xd, yd, 1.0]);
+        }
+        if rd == 0.0 {
+            return RefRay::Physical([0.0, 0.0, 1.0]);
+        }
+        if self.model == "equidistant" {
+            return self.fisheye_ray(xd, yd, rd);
+        }
+        let r_fold = self.r_fold();
+        let rd_fold = if r_fold.is_finite() {
+            self.profile(r_fold)
+        } else {
+            f64::INFINITY
+        };
+        if rd >= rd_fold * (1.0 + 1e-9) {
+            return RefRay::BeyondFold([xd * r_fold / rd, yd * r_fold / rd, 1.0]);
+        }
+        if rd >= rd_fold * (1.0 - 1e-6) {
+            return RefRay::Unsure;
+        }
+        let (mut lo, mut hi) = (0.0, r_fold.min(100.0));
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.profile(mid) < rd {
                 lo = mid
             } else {
                 hi = mid
             }
         }
-        let (mut x, mut y) = (xd * lo / rd, yd * lo / rd);
-        for _ in 0..2000 {
-            let (dx, dy) = self.distort_radtan(x, y);
-            x -= 0.5 * (dx - xd);
-            y -= 0.5 * (dy - yd);
-        }
+        let (x, y) = self.newton(xd, yd, xd * lo / rd, yd * lo / rd);
         let (dx, dy) = self.distort_radtan(x, y);
-        let physical = x.hypot(y) < r_fold * 0.999;
-        ((dx - xd).abs() < 1e-12 && (dy - yd).abs() < 1e-12 && physical).then_some([x, y, 1.0])
+        let settled = (dx - xd).abs() < 1e-12 && (dy - yd).abs() < 1e-12;
+        if settled && x.hypot(y) < r_fold * (1.0 - 1e-6) {
+            RefRay::Physical([x, y, 1.0])
+        } else {
+            RefRay::Unsure
+        }
     }
 
-    fn angles(&self, u: f64, v: f64) -> Option<(f64, f64)> {
-        self.ray(u, v).map(|[x, y, z]| (x.atan2(z), y.atan2(z)))
+    /// Damped Newton iterations for `distort(x, y) = (xd, yd)` from `(x, y)`, with a
+    /// central-difference Jacobian and step halving while the residual does not shrink.
+    fn newton(&self, xd: f64, yd: f64, mut x: f64, mut y: f64) -> (f64, f64) {
+        let res = |x: f64, y: f64| {
+            let (dx, dy) = self.distort_radtan(x, y);
+            (dx - xd, dy - yd)
+        };
+        for _ in 0..200 {
+            let (fx, fy) = res(x, y);
+            let norm = fx.hypot(fy);
+            if norm < 1e-15 {
+                break;
+            }
+            let h = 1e-7 * (1.0 + x.hypot(y));
+            let (ax, ay) = res(x + h, y);
+            let (bx, by) = res(x - h, y);
+            let (cx, cy) = res(x, y + h);
+            let (ex, ey) = res(x, y - h);
+            let (j11, j21) = ((ax - bx) / (2.0 * h), (ay - by) / (2.0 * h));
+            let (j12, j22) = ((cx - ex) / (2.0 * h), (cy - ey) / (2.0 * h));
+            let det = j11 * j22 - j12 * j21;
+            if det == 0.0 || !det.is_finite() {
+                break;
+            }
+            let (sx, sy) = ((j22 * fx - j12 * fy) / det, (j11 * fy - j21 * fx) / det);
+            let mut step = 1.0;
+            while step > 1e-6 {
+                let (nx, ny) = (x - step * sx, y - step * sy);
+                let (gx, gy) = res(nx, ny);
+                if gx.hypot(gy) < norm {
+                    (x, y) = (nx, ny);
+                    break;
+                }
+                step *= 0.5;
+            }
+            if step <= 1e-6 {
+                break;
+            }
+        }
+        (x, y)
+    }
+
+    fn fisheye_ray(&self, xd: f64, yd: f64, rd: f64) -> RefRay {
+        let t_fold = self.theta_fold();
+        let td_fold = self.fisheye_theta_d(t_fold);
+        let along = |t: f64| [t.sin() * xd / rd, t.sin() * yd / rd, t.cos()];
+        if rd >= td_fold * (1.0 + 1e-9) {
+            return RefRay::BeyondFold(along(t_fold));
+        }
+        if rd >= td_fold * (1.0 - 1e-6) {
+            return RefRay::Unsure;
+        }
+        let (mut lo, mut hi) = (0.0, t_fold);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.fisheye_theta_d(mid) < rd {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        RefRay::Physical(along(0.5 * (lo + hi)))
+    }
+}
+
+/// What the reference says of a pixel's ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RefRay {
+    /// The physical inverse.
+    Physical([f64; 3]),
+    /// Beyond the fold: SPEC's fold edge in the point's direction.
+    BeyondFold([f64; 3]),
+    /// Too close to the fold to vouch for either.
+    Unsure,
+}
+
+impl RefRay {
+    fn dir(self) -> Option<[f64; 3]> {
+        match self {
+            RefRay::Physical(d) | RefRay::BeyondFold(d) => Some(d),
+            RefRay::Unsure => None,
+        }
     }
 }
 
@@ -349,9 +473,26 @@ fn close(got: &[f32], want: &[f64], tol: f64) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// Checks sparse KPE of one box against the reference; skips boxes whose points the
-/// reference cannot invert (beyond the fold).
-fn check_sparse(cam: &Cam, fr: (f64, f64, f64, f64), l: u32) -> Result<(), TestCaseError> {
+/// How many cases (boxes, or dense samples) a check compared, of how many it drew.
+#[derive(Debug, Default, Clone, Copy)]
+struct Tally {
+    checked: u64,
+    drawn: u64,
+    beyond_fold: u64,
+}
+
+impl Tally {
+    fn add(&mut self, o: Tally) {
+        self.checked += o.checked;
+        self.drawn += o.drawn;
+        self.beyond_fold += o.beyond_fold;
+    }
+}
+
+/// Sparse KPE of distinct boxes, one at a time and as one batch, against the reference.
+/// Points beyond the fold are checked against SPEC's fold-edge rule and counted; a box with
+/// a point the reference cannot vouch for is drawn but not checked.
+fn check_sparse(cam: &Cam, frs: &[(f64, f64, f64, f64)], l: u32) -> Result<Tally, TestCaseError> {
     let model = CameraModel::new(&cam.info, LensMode::Auto, false)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let r = Reference::new(&cam.info);
@@ -359,43 +500,84 @@ fn check_sparse(cam: &Cam, fr: (f64, f64, f64, f64), l: u32) -> Result<(), TestC
         (f64::from(model.width()), f64::from(model.height())),
         (r.w, r.h)
     );
-    let b = box_in(model.width(), model.height(), fr)
-        .validated(model.width(), model.height(), true)
-        .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let pts = [
-        ((b.x_min + b.x_max) / 2.0, (b.y_min + b.y_max) / 2.0),
-        (b.x_min, b.y_min),
-        (b.x_min, b.y_max),
-        (b.x_max, b.y_min),
-        (b.x_max, b.y_max),
-    ];
-    let mut ang = Vec::new();
-    for (u, v) in pts {
-        match r.angles(u, v) {
-            Some((tx, ty)) => ang.extend([tx, ty]),
-            None => return Ok(()),
-        }
-    }
     let params = EncodingParams {
         num_frequencies: l,
         ..EncodingParams::default()
     };
-    let mut angles = [0.0f32; 10];
-    let mut sparse = vec![0.0f32; params.sparse_len()];
-    encode_sparse(&model, &b, &params, &mut angles, &mut sparse)
+    let n = params.sparse_len();
+    let boxes: Vec<PixelBox> = frs
+        .iter()
+        .map(|fr| {
+            box_in(model.width(), model.height(), *fr).validated(
+                model.width(),
+                model.height(),
+                true,
+            )
+        })
+        .collect::<Result<_, _>>()
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    close(&angles, &ang, 2e-6)?;
-    let mut want = sinusoids(&ang[..2], l);
-    want.extend(sinusoids(&ang[2..], l));
-    close(&sparse, &want, tolerance(l))?;
-    // The batch path gives the same values.
-    let mut angles_b = vec![0.0f32; 20];
-    let mut sparse_b = vec![0.0f32; 2 * params.sparse_len()];
-    encode_sparse_batch(&model, &[b, b], &params, &mut angles_b, &mut sparse_b)
-        .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    close(&angles_b[10..], &ang, 2e-6)?;
-    close(&sparse_b[params.sparse_len()..], &want, tolerance(l))?;
-    Ok(())
+    let mut batch_angles = vec![0.0f32; 10 * boxes.len()];
+    let mut batch_sparse = vec![0.0f32; n * boxes.len()];
+    let batch_stats = encode_sparse_batch(
+        &model,
+        &boxes,
+        &params,
+        &mut batch_angles,
+        &mut batch_sparse,
+    )
+    .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let mut tally = Tally {
+        drawn: boxes.len() as u64,
+        ..Tally::default()
+    };
+    let mut fold_points = 0u64;
+    for (i, b) in boxes.iter().enumerate() {
+        let pts = [
+            ((b.x_min + b.x_max) / 2.0, (b.y_min + b.y_max) / 2.0),
+            (b.x_min, b.y_min),
+            (b.x_min, b.y_max),
+            (b.x_max, b.y_min),
+            (b.x_max, b.y_max),
+        ];
+        let rays: Vec<RefRay> = pts.iter().map(|(u, v)| r.ray(*u, *v)).collect();
+        let mut angles = [0.0f32; 10];
+        let mut sparse = vec![0.0f32; n];
+        let stats = encode_sparse(&model, b, &params, &mut angles, &mut sparse)
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        fold_points += u64::from(stats.points_beyond_fold);
+        if rays.contains(&RefRay::Unsure) {
+            continue;
+        }
+        let beyond = rays
+            .iter()
+            .filter(|x| matches!(x, RefRay::BeyondFold(_)))
+            .count() as u64;
+        prop_assert_eq!(
+            u64::from(stats.points_beyond_fold),
+            beyond,
+            "points beyond the fold"
+        );
+        let ang: Vec<f64> = rays
+            .iter()
+            .filter_map(|x| x.dir())
+            .flat_map(|[x, y, z]| [x.atan2(z), y.atan2(z)])
+            .collect();
+        close(&angles, &ang, 2e-6)?;
+        let mut want = sinusoids(&ang[..2], l);
+        want.extend(sinusoids(&ang[2..], l));
+        close(&sparse, &want, tolerance(l))?;
+        // The batch path gives the same values for this box among the others.
+        close(&batch_angles[10 * i..10 * (i + 1)], &ang, 2e-6)?;
+        close(&batch_sparse[n * i..n * (i + 1)], &want, tolerance(l))?;
+        tally.checked += 1;
+        tally.beyond_fold += beyond;
+    }
+    prop_assert_eq!(
+        u64::from(batch_stats.points_beyond_fold),
+        fold_points,
+        "batch fold count"
+    );
+    Ok(tally)
 }
 
 fn check_dense(
@@ -406,7 +588,7 @@ fn check_dense(
     wid: u32,
     align: bool,
     hwc: bool,
-) -> Result<(), TestCaseError> {
+) -> Result<Tally, TestCaseError> {
     let model = CameraModel::new(&cam.info, LensMode::Auto, false)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let r = Reference::new(&cam.info);
@@ -437,12 +619,22 @@ fn check_dense(
             lo + (i as f64 + 0.5) * (hi - lo) / n as f64
         }
     };
+    // NaN marks a sample the reference cannot vouch for (next to the fold): not compared.
     let mut want = vec![0.0f64; params.dense_len()];
+    let mut tally = Tally {
+        drawn: (h * w) as u64,
+        ..Tally::default()
+    };
     for i in 0..h {
         for j in 0..w {
-            let Some((tx, ty)) = r.angles(pos(b.x_min, b.x_max, w, j), pos(b.y_min, b.y_max, h, i))
-            else {
-                return Ok(());
+            let ray = r.ray(pos(b.x_min, b.x_max, w, j), pos(b.y_min, b.y_max, h, i));
+            let (tx, ty) = match ray.dir() {
+                Some([x, y, z]) => {
+                    tally.checked += 1;
+                    tally.beyond_fold += u64::from(matches!(ray, RefRay::BeyondFold(_)));
+                    (x.atan2(z), y.atan2(z))
+                }
+                None => (f64::NAN, f64::NAN),
             };
             for k in 0..l as usize {
                 let f = (1u32 << k) as f64;
@@ -465,39 +657,93 @@ fn check_dense(
         }
     }
     let mut out = vec![0.0f32; params.dense_len()];
-    DenseEncoder::new()
+    let stats = DenseEncoder::new()
         .encode(&model, &b, &params, &mut out)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    close(&out, &want, tolerance(l))
+    if tally.checked == tally.drawn {
+        prop_assert_eq!(
+            u64::from(stats.points_beyond_fold),
+            tally.beyond_fold,
+            "dense points beyond the fold"
+        );
+    }
+    let (got, want): (Vec<f32>, Vec<f64>) = out
+        .iter()
+        .zip(&want)
+        .filter(|(_, w)| !w.is_nan())
+        .map(|(g, w)| (*g, *w))
+        .unzip();
+    prop_assert_eq!(got.len() as u64, tally.checked * 4 * u64::from(l));
+    close(&got, &want, tolerance(l))?;
+    Ok(tally)
 }
 
-/// The exact-inverse requirement: every in-domain pixel's ray re-distorts to the pixel.
-fn check_round_trip(cam: &Cam) -> Result<(), TestCaseError> {
+/// The exact-inverse requirement: every in-domain pixel's ray re-distorts to the pixel and
+/// lies on the physical branch (inside the fold); every pixel flagged beyond the fold is,
+/// by the reference, and its ray is SPEC's fold edge in the pixel's direction.
+fn check_round_trip(cam: &Cam) -> Result<Tally, TestCaseError> {
     let model = CameraModel::new(&cam.info, LensMode::Auto, false)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let r = Reference::new(&cam.info);
+    let fisheye = r.model == "equidistant";
+    let (r_fold, t_fold) = if fisheye {
+        (f64::INFINITY, r.theta_fold())
+    } else {
+        (r.r_fold(), std::f64::consts::PI)
+    };
     let (w, h) = (model.width(), model.height());
+    let mut tally = Tally::default();
     for i in 0..=20 {
         for j in 0..=20 {
             let (u, v) = (
                 f64::from(w - 1) * j as f64 / 20.0,
                 f64::from(h - 1) * i as f64 / 20.0,
             );
+            tally.drawn += 1;
             let ray = model.ray(u, v);
-            let (xd, yd) = ((u - r.cx) / r.fx, (v - r.cy) / r.fy);
-            if !ray.in_domain {
-                // Then our reference must not find a physical inverse either.
-                prop_assert!(
-                    r.ray(u, v).is_none(),
-                    "({}, {}) flagged beyond the fold but invertible",
-                    u,
-                    v
-                );
+            let d = ray.dir / ray.dir.length();
+            let want = r.ray(u, v);
+            if let RefRay::Unsure = want {
                 continue;
             }
-            let d = ray.dir;
-            let (rx, ry) = if r.model == "equidistant" {
-                let theta = (d.z / d.length()).clamp(-1.0, 1.0).acos();
+            tally.checked += 1;
+            if !ray.in_domain {
+                let RefRay::BeyondFold(e) = want else {
+                    return Err(TestCaseError::fail(format!(
+                        "({u}, {v}) flagged beyond the fold but invertible"
+                    )));
+                };
+                let n = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+                let gap = (d.x - e[0] / n)
+                    .abs()
+                    .max((d.y - e[1] / n).abs())
+                    .max((d.z - e[2] / n).abs());
+                prop_assert!(
+                    gap <= 1e-9,
+                    "({}, {}): fold edge {:?}, want {:?}",
+                    u,
+                    v,
+                    d,
+                    e
+                );
+                tally.beyond_fold += 1;
+                continue;
+            }
+            prop_assert!(
+                matches!(want, RefRay::Physical(_)),
+                "({}, {}) in the domain, but the reference puts it beyond the fold",
+                u,
+                v
+            );
+            let (xd, yd) = ((u - r.cx) / r.fx, (v - r.cy) / r.fy);
+            let (rx, ry) = if fisheye {
+                let theta = d.z.clamp(-1.0, 1.0).acos();
+                prop_assert!(
+                    theta <= t_fold * (1.0 + 1e-12),
+                    "theta {} past the fold {}",
+                    theta,
+                    t_fold
+                );
                 let rho = d.x.hypot(d.y);
                 let td = r.fisheye_theta_d(theta);
                 if rho == 0.0 {
@@ -506,7 +752,14 @@ fn check_round_trip(cam: &Cam) -> Result<(), TestCaseError> {
                     (td * d.x / rho, td * d.y / rho)
                 }
             } else {
-                r.distort_radtan(d.x / d.z, d.y / d.z)
+                let (x, y) = (d.x / d.z, d.y / d.z);
+                prop_assert!(
+                    x.hypot(y) <= r_fold * (1.0 + 1e-12),
+                    "radius {} past the fold {}",
+                    x.hypot(y),
+                    r_fold
+                );
+                r.distort_radtan(x, y)
             };
             prop_assert!(
                 (rx - xd).abs() <= 1e-9 && (ry - yd).abs() <= 1e-9,
@@ -520,46 +773,155 @@ fn check_round_trip(cam: &Cam) -> Result<(), TestCaseError> {
             );
         }
     }
-    Ok(())
+    Ok(tally)
+}
+
+/// Runs `check` on `cases` cases of `strategy` (seeded from `PROPTEST_RNG_SEED` when set,
+/// as `.ci/run` does) and adds up what each compared.
+fn counted<S: Strategy>(
+    name: &str,
+    cases: u32,
+    strategy: S,
+    check: impl Fn(S::Value) -> Result<Tally, TestCaseError>,
+) -> Tally {
+    let mut runner = TestRunner::new(ProptestConfig {
+        cases,
+        ..ProptestConfig::default()
+    });
+    let total = std::cell::Cell::new(Tally::default());
+    let result = runner.run(&strategy, |v| {
+        let t = check(v)?;
+        let mut sum = total.get();
+        sum.add(t);
+        total.set(sum);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{name}: {e}");
+    }
+    let t = total.get();
+    println!(
+        "{name}: {} of {} cases checked ({:.1} %), {} beyond the fold",
+        t.checked,
+        t.drawn,
+        100.0 * t.checked as f64 / t.drawn.max(1) as f64,
+        t.beyond_fold
+    );
+    t
+}
+
+/// At least 95 % of what was drawn was checked.
+fn assert_share(name: &str, t: Tally) {
+    assert!(t.drawn > 0, "{name}: nothing drawn");
+    assert!(
+        t.checked as f64 >= 0.95 * t.drawn as f64,
+        "{name}: only {} of {} cases checked",
+        t.checked,
+        t.drawn
+    );
+}
+
+fn boxes_strategy() -> impl Strategy<Value = Vec<(f64, f64, f64, f64)>> {
+    proptest::collection::vec(a_box(), 1..20)
+}
+
+#[test]
+fn pinhole_sparse_matches_reference() {
+    let t = counted(
+        "pinhole sparse",
+        96,
+        (pinhole_cam(), boxes_strategy(), 1u32..=8),
+        |(c, b, l)| check_sparse(&c, &b, l),
+    );
+    assert_eq!(t.checked, t.drawn, "a pinhole camera has no fold");
+}
+
+#[test]
+fn plumb_bob_sparse_matches_reference() {
+    let t = counted(
+        "plumb_bob sparse",
+        96,
+        (plumb_bob_cam(), boxes_strategy(), 1u32..=8),
+        |(c, b, l)| check_sparse(&c, &b, l),
+    );
+    assert_share("plumb_bob sparse", t);
+}
+
+#[test]
+fn rational_sparse_matches_reference() {
+    let t = counted(
+        "rational sparse",
+        96,
+        (rational_cam(), boxes_strategy(), 1u32..=4),
+        |(c, b, l)| check_sparse(&c, &b, l),
+    );
+    assert_share("rational sparse", t);
+}
+
+#[test]
+fn fisheye_sparse_matches_reference() {
+    let t = counted(
+        "fisheye sparse",
+        96,
+        (fisheye_cam(), boxes_strategy(), 1u32..=4),
+        |(c, b, l)| check_sparse(&c, &b, l),
+    );
+    assert_share("fisheye sparse", t);
+    assert!(
+        t.beyond_fold > 0,
+        "no fisheye point beyond its fold was drawn"
+    );
+}
+
+fn dense_case() -> impl Strategy<Value = ((f64, f64, f64, f64), u32, u32, u32, bool, bool)> {
+    (
+        a_box(),
+        1u32..=6,
+        1u32..12,
+        1u32..12,
+        any::<bool>(),
+        any::<bool>(),
+    )
+}
+
+#[test]
+fn dense_matches_reference() {
+    let run = |name: &str, cam: BoxedStrategy<Cam>| {
+        let t = counted(
+            name,
+            48,
+            (cam, dense_case()),
+            |(c, (fr, l, hgt, wid, align, hwc))| check_dense(&c, fr, l, hgt, wid, align, hwc),
+        );
+        assert_share(name, t);
+        t
+    };
+    let pin = run("pinhole dense", pinhole_cam().boxed());
+    assert_eq!(pin.checked, pin.drawn);
+    run("plumb_bob dense", plumb_bob_cam().boxed());
+    run("rational dense", rational_cam().boxed());
+    run("fisheye dense", fisheye_cam().boxed());
+}
+
+#[test]
+fn undistortion_round_trips_on_the_physical_branch() {
+    let mut beyond = 0;
+    for (name, cam) in [
+        ("plumb_bob", plumb_bob_cam().boxed()),
+        ("rational", rational_cam().boxed()),
+        ("fisheye", fisheye_cam().boxed()),
+    ] {
+        let t = counted(&format!("{name} round trip"), 48, cam, |c| {
+            check_round_trip(&c)
+        });
+        assert_share(name, t);
+        beyond += t.beyond_fold;
+    }
+    assert!(beyond > 0, "no pixel beyond a fold was drawn");
 }
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
-
-    #[test]
-    fn pinhole_sparse_matches_reference(cam in pinhole_cam(), fr in a_box(), l in 1u32..=8) {
-        check_sparse(&cam, fr, l)?;
-    }
-
-    #[test]
-    fn plumb_bob_sparse_matches_reference(cam in plumb_bob_cam(), fr in a_box(), l in 1u32..=8) {
-        check_sparse(&cam, fr, l)?;
-    }
-
-    #[test]
-    fn rational_sparse_matches_reference(cam in rational_cam(), fr in a_box(), l in 1u32..=4) {
-        check_sparse(&cam, fr, l)?;
-    }
-
-    #[test]
-    fn fisheye_sparse_matches_reference(cam in fisheye_cam(), fr in a_box(), l in 1u32..=4) {
-        check_sparse(&cam, fr, l)?;
-    }
-
-    #[test]
-    fn dense_matches_reference(
-        which in 0usize..4, pin in pinhole_cam(), pb in plumb_bob_cam(), rat in rational_cam(), fe in fisheye_cam(),
-        fr in a_box(), l in 1u32..=6, hgt in 1u32..12, wid in 1u32..12, align in any::<bool>(), hwc in any::<bool>(),
-    ) {
-        let cam = vec![pin, pb, rat, fe].swap_remove(which);
-        check_dense(&cam, fr, l, hgt, wid, align, hwc)?;
-    }
-
-    #[test]
-    fn undistortion_round_trips(which in 0usize..3, pb in plumb_bob_cam(), rat in rational_cam(), fe in fisheye_cam()) {
-        let cam = vec![pb, rat, fe].swap_remove(which);
-        check_round_trip(&cam)?;
-    }
 
     #[test]
     fn nothing_panics_on_arbitrary_input(

@@ -33,10 +33,12 @@ fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
 }
 
 /// The parameter table as the peer checks the node's services against it: every name, and
-/// for each start-up parameter a valid value other than its default.
+/// for each start-up parameter a valid value other than the one the node runs with
+/// (`node_interop.sh` starts it with `-p qos.input:=reliable`).
 fn parameter_table_json() -> String {
     use kpe_node::config::{Kind, PARAMETERS, Parameters, TextRule};
-    let d = Parameters::default();
+    let mut d = Parameters::default();
+    d.set_from_str("qos.input", "reliable").expect("valid");
     let start_up: Vec<serde_json::Value> = PARAMETERS
         .iter()
         .filter(|s| s.startup_only)

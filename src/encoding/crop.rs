@@ -151,8 +151,8 @@ impl<'a> CropSource<'a> {
         scratch: &mut CropScratch,
     ) -> Result<(), CropError> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
+        if super::simd::avx2() {
+            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
             return unsafe { self.crop_avx2(b, shape, out, scratch) };
         }
         self.crop_impl(b, shape, out, scratch)
@@ -322,7 +322,7 @@ impl GatherTaps {
     fn build(&mut self, taps: &[Tap], ch: usize, span: usize) -> bool {
         #[cfg(target_arch = "x86_64")]
         {
-            self.avx2 = std::arch::is_x86_feature_detected!("avx2");
+            self.avx2 = super::simd::avx2();
         }
         if !self.avx2 || span > i32::MAX as usize {
             return false;

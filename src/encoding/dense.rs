@@ -57,8 +57,8 @@ impl DenseEncoder {
         out: &mut [f32],
     ) -> Result<EncodeStats, OutputLenError> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
+        if super::simd::avx2() {
+            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
             return unsafe { self.encode_avx2(model, b, params, out) };
         }
         self.encode_impl(model, b, params, out)

@@ -8,6 +8,7 @@ mod crop;
 mod dense;
 mod fast_atan;
 mod params;
+pub mod simd;
 mod sinusoids;
 mod sparse;
 

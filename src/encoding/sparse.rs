@@ -121,8 +121,8 @@ pub fn encode_sparse_batch(
     sparse: &mut [f32],
 ) -> Result<EncodeStats, OutputLenError> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
+    if super::simd::avx2() {
+        // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
         return unsafe { sparse_batch_avx2(model, boxes, params, angles, sparse) };
     }
     sparse_batch(model, boxes, params, angles, sparse)

@@ -1,0 +1,14 @@
+#!/bin/bash
+# Rewrites fuzz/corpus/TARGET (the seeds git keeps) as the smallest set of inputs, from the
+# seeds and the grown corpus, that reaches the same coverage (libFuzzer's -merge=1, through
+# `cargo fuzz cmin`). Crash inputs stay in fuzz/artifacts/ untouched.
+#   fuzz/minimise_seeds.sh TARGET
+set -eu
+cd "$(dirname "$0")/.."
+target="$1"
+grown="${KPE_FUZZ_CORPUS:-fuzz/grown}/$target"
+export RUSTC_BOOTSTRAP=1
+if [ -d "$grown" ]; then cp -n "$grown"/* "fuzz/corpus/$target/" 2>/dev/null || true; fi
+before=$(ls "fuzz/corpus/$target" | wc -l)
+cargo fuzz cmin -O -a -s none "$target" >"fuzz/logs/$target.cmin.log" 2>&1
+echo "$target: $before -> $(ls "fuzz/corpus/$target" | wc -l) seeds"
