@@ -92,6 +92,22 @@ fn node_serves_a_cyclone_peer_parameters_encodings_and_diagnostics() {
     );
 }
 
+/// The listener's "C of N ROIs checked against f64": N as expected, and all but the few
+/// with a point beyond KITTI's raw lens fold (which the Python reference leaves out) checked.
+fn assert_rois_checked(out: &str, rois: u64) {
+    let line = out
+        .lines()
+        .find(|l| l.contains("ROIs checked against f64"))
+        .unwrap_or_else(|| panic!("no listener line: {out}"));
+    let tail = line.rsplit(';').next().unwrap_or_default();
+    let n: Vec<u64> = tail
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    assert_eq!(n.get(1), Some(&rois), "{line}");
+    assert!(n[0] * 10 >= rois * 9, "{line}");
+}
+
 /// `(frames in, encoded, published)` from the node's last line.
 fn node_counts(out: &str) -> (u64, u64, u64) {
     let line = out
@@ -115,6 +131,14 @@ fn sigint_mid_stream_loses_no_received_frame_and_record_keeps_every_message() {
     let (rx, encoded, published) = node_counts(&out);
     assert!(rx > 0 && rx < 150, "SIGINT came mid-stream: {out}");
     assert_eq!((encoded, published), (rx, rx), "{out}");
+    // An independent listener got exactly the frames the node received, each checked.
+    assert!(
+        out.contains(&format!(
+            "received {rx} encodings, 150 detections, 150 camera infos;"
+        )),
+        "{out}"
+    );
+    assert_rois_checked(&out, 20 * rx);
 
     // Read back by rosbags and mcap-ros2-support (which must agree).
     let json = common::run_peer("check_record.py", &[path]);
@@ -139,8 +163,9 @@ fn replay_publishes_encodings_and_inputs_over_ros2() {
     let dir = common::temp_dir("ros2_replay");
     let (ok, out) = in_netns("replay_ros2.sh", &[("DIR", dir.to_str().expect("utf8"))]);
     assert!(ok, "{out}");
+    // The peer's count: every encoding and every republished input (camera infos too).
     assert!(
-        out.contains("received 30 encodings, 30 detections"),
+        out.contains("received 30 encodings, 30 detections, 30 camera infos"),
         "{out}"
     );
     assert!(
@@ -160,10 +185,12 @@ fn a_peer_that_leaves_and_returns_is_served_again() {
         out.contains("first peer left") && out.contains("second peer left"),
         "{out}"
     );
+    // The peer's own count: frames 0..79, each once, in order, their ROIs checked in f64.
     assert!(
-        out.contains("received 80 encodings, 80 detections"),
+        out.contains("received 80 encodings, 80 detections, 80 camera infos;"),
         "{out}"
     );
+    assert_rois_checked(&out, 80 * 20);
     assert!(
         out.contains("kpe_node: 80 frames in, 80 encoded, 80 published"),
         "{out}"

@@ -78,5 +78,5 @@ kpe_encoder:
       max_frame_bytes: 268435456
       # 1024..1099511627776. Largest input message or MCAP record accepted.
       max_message_bytes: 268435456
-    # bool. start-up. Accepted as every ROS 2 node does; output stamps are always the inputs'.
+    # bool. ROS 2's built-in (ros2-client serves it itself); output stamps are always the inputs'.
     use_sim_time: false

@@ -292,8 +292,8 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "use_sim_time",
         use_sim_time,
         Kind::Bool,
-        START_UP,
-        "Accepted as every ROS 2 node does; output stamps are always the inputs'."
+        RUNTIME,
+        "ROS 2's built-in (ros2-client serves it itself); output stamps are always the inputs'."
     ),
 ];
 

@@ -143,30 +143,34 @@ def check_parameter_table(p, names, path):
     print(f"parameter table: {len(names)} names, {len(table['start_up'])} start-up refusals", flush=True)
 
 
+def check_message(m, info, det, L):
+    """One RoiEncodingArray against an f64 evaluation of its frame; the ROIs compared."""
+    cam = Camera(info)
+    assert (m.fx, m.fy, m.cx, m.cy) == (cam.fx, cam.fy, cam.cx, cam.cy)
+    assert m.num_frequencies == L and m.encoding == "kpe"
+    want = [(i, d, box_of(d, cam.w, cam.h)) for i, d in enumerate(det.detections)]
+    want = [(i, d, b) for i, d, b in want if b is not None]
+    assert len(want) > 0 and len(m.rois) == len(want), (len(m.rois), len(want))
+    checked = 0
+    for roi, (i, d, (x0, y0, x1, y1, clipped)) in zip(m.rois, want):
+        assert roi.id == d.id and (roi.x_min, roi.y_min, roi.x_max, roi.y_max) == (x0, y0, x1, y1)
+        pts = [((x0 + x1) / 2, (y0 + y1) / 2), (x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+        ang = [cam.angles(u, v) for u, v in pts]
+        if any(a is None for a in ang):
+            continue  # a point beyond the lens's fold: not comparable
+        flat = [x for a in ang for x in a]
+        assert max(abs(a - b) for a, b in zip(roi.angles, flat)) <= TOL, "angles"
+        sp = sinusoids(flat[:2], L) + sinusoids(flat[2:], L)
+        assert len(roi.sparse) == len(sp) and max(abs(a - b) for a, b in zip(roi.sparse, sp)) <= TOL, "sparse"
+        checked += 1
+    return checked
+
+
 def check_frames(enc_r, infos, dets, n, L):
     got = {}
     wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in valid(enc_r.take(N=1000))}) or len(got) >= n), 60)
-    checked = 0
-    for key, det in dets.items():
-        m = got[key]
-        cam = Camera(infos[key])
-        assert (m.fx, m.fy, m.cx, m.cy) == (cam.fx, cam.fy, cam.cx, cam.cy)
-        assert m.num_frequencies == L and m.encoding == "kpe"
-        want = [(i, d, box_of(d, cam.w, cam.h)) for i, d in enumerate(det.detections)]
-        want = [(i, d, b) for i, d, b in want if b is not None]
-        assert len(m.rois) == len(want)
-        for roi, (i, d, (x0, y0, x1, y1, clipped)) in zip(m.rois, want):
-            assert roi.id == d.id and (roi.x_min, roi.y_min, roi.x_max, roi.y_max) == (x0, y0, x1, y1)
-            pts = [((x0 + x1) / 2, (y0 + y1) / 2), (x0, y0), (x0, y1), (x1, y0), (x1, y1)]
-            ang = [cam.angles(u, v) for u, v in pts]
-            if any(a is None for a in ang):
-                continue  # a point beyond the lens's fold: not comparable
-            flat = [x for a in ang for x in a]
-            assert max(abs(a - b) for a, b in zip(roi.angles, flat)) <= TOL, "angles"
-            sp = sinusoids(flat[:2], L) + sinusoids(flat[2:], L)
-            assert len(roi.sparse) == len(sp) and max(abs(a - b) for a, b in zip(roi.sparse, sp)) <= TOL, "sparse"
-            checked += 1
-    return checked
+    assert len(got) == n, len(got)
+    return sum(check_message(got[key], infos[key], det, L) for key, det in dets.items())
 
 
 def check(n):
@@ -272,20 +276,38 @@ def latency(n, topic):
     print(f"{topic} p50 {times[len(times) // 2]:.1f} p99 {times[int(len(times) * 0.99)]:.1f}", flush=True)
 
 
-def listen(n_enc, n_det, timeout):
+def listen(n_enc, n_det, timeout, frames=None):
+    """Counts what arrives. With `frames`, the encodings must be exactly those of frames
+    0..frames-1 as `publish` sends them, once each, in stamp order, each checked in f64
+    (`frames` -1: of the first frames, as many as arrived)."""
     p = Peer()
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     det_r = p.reader("rt/detections", T.Detection2DArray)
-    enc, det = [], []
+    info_r = p.reader("rt/camera/camera_info", T.CameraInfo)
+    enc, det, info = [], [], []
     end = time.monotonic() + timeout
     while (len(enc) < n_enc or len(det) < n_det) and time.monotonic() < end:
         enc += valid(enc_r.take(N=100))
         det += valid(det_r.take(N=100))
+        info += valid(info_r.take(N=100))
         time.sleep(0.01)
-    stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc}
-    assert len(stamps) == len(enc), "an encoding twice"
+    time.sleep(0.5)  # anything more would be a duplicate or an extra
+    enc += valid(enc_r.take(N=1000))
+    info += valid(info_r.take(N=1000))
+    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc]
+    assert len(set(stamps)) == len(enc), "an encoding twice"
     assert all(len(m.rois) > 0 and m.num_frequencies == 4 for m in enc)
-    print(f"received {len(enc)} encodings, {len(det)} detections", flush=True)
+    checked = 0
+    if frames is not None:
+        want = [stamp_of(i) for i in range(len(enc) if frames < 0 else frames)]
+        assert stamps == [(s.sec, s.nanosec) for s in want], "not every frame, once, in order"
+        for i, (m, s) in enumerate(zip(enc, want)):
+            checked += check_message(m, camera_info(s), detections(s, i), 4)
+    rois = sum(len(m.rois) for m in enc)
+    # ROIs with a point beyond the lens's fold are left to the Rust tests: this reference
+    # has no fold rule.
+    print(f"received {len(enc)} encodings, {len(det)} detections, {len(info)} camera infos; "
+          f"{checked} of {rois} ROIs checked against f64", flush=True)
 
 
 if __name__ == "__main__":
@@ -296,7 +318,8 @@ if __name__ == "__main__":
         first = int(sys.argv[5]) if len(sys.argv) > 5 and sys.argv[4] == "--from" else 0
         publish(int(sys.argv[2]), float(sys.argv[3]), first)
     elif mode == "listen":
-        listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]))
+        frames = int(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[5] == "--frames" else None
+        listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)
     elif mode == "latency":
         latency(int(sys.argv[2]), sys.argv[3])
     else:

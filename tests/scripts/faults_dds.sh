@@ -7,7 +7,7 @@ peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
 "$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
 node=$!
-timeout 120 "$PY" "$peers/dds_peer.py" listen 80 80 90 >"$log/listen.out" &
+timeout 120 "$PY" "$peers/dds_peer.py" listen 80 80 90 --frames 80 >"$log/listen.out" &
 listen=$!
 sleep 1
 timeout 60 "$PY" "$peers/dds_peer.py" publish 40 40 && echo "first peer left"

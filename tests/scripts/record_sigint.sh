@@ -10,6 +10,9 @@ log=$(mktemp -d)
 rec=$!
 "$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
 node=$!
+# An independent count of what the node publishes: frames 0..k-1, once each, checked in f64.
+timeout 120 "$PY" "$peers/dds_peer.py" listen 150 150 15 --frames -1 >"$log/listen.out" &
+listen=$!
 sleep 1
 timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
 peer=$!
@@ -19,10 +22,12 @@ wait $node
 nrc=$?
 wait $peer
 prc=$?
+wait $listen
+lrc=$?
 sleep 1
 kill -INT $rec
 wait $rec
 rrc=$?
-cat "$log/node.err" "$log/rec.out" "$log/rec.err" "$log/peer.out"
-echo "node=$nrc peer=$prc record=$rrc"
-[ $nrc -eq 0 ] && [ $prc -eq 0 ] && [ $rrc -eq 0 ]
+cat "$log/node.err" "$log/rec.out" "$log/rec.err" "$log/peer.out" "$log/listen.out"
+echo "node=$nrc peer=$prc listen=$lrc record=$rrc"
+[ $nrc -eq 0 ] && [ $prc -eq 0 ] && [ $lrc -eq 0 ] && [ $rrc -eq 0 ]
