@@ -49,21 +49,52 @@ fn encode_prints_spec_json() {
         .iter()
         .flat_map(|(u, v)| [((u - cx) / fx).atan(), ((v - cy) / fx).atan()])
         .collect();
-    let got: Vec<f64> = r["angles"]
-        .as_array()
-        .expect("angles")
-        .iter()
-        .map(|x| x.as_f64().expect("f"))
-        .collect();
-    for (g, w) in got.iter().zip(&want) {
-        assert!((g - w).abs() < 2e-6);
-    }
-    assert_eq!(r["sparse"].as_array().expect("sparse").len(), 80);
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .expect("an array")
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect()
+    };
+    let close = |what: &str, got: &[f64], want: &[f64]| {
+        assert_eq!(got.len(), want.len(), "{what} length");
+        for (i, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!((g - w).abs() < 2e-6, "{what}[{i}]: {g} vs {w}");
+        }
+    };
+    close("angles", &nums(&r["angles"]), &want);
+    // Sparse: sinusoids of the centre, then of the corners, for k, for angle, (sin, cos).
+    let ladder = |a: &[f64]| -> Vec<f64> {
+        (0..4)
+            .flat_map(|k| {
+                a.iter().flat_map(move |x| {
+                    [(f64::from(1 << k) * x).sin(), (f64::from(1 << k) * x).cos()]
+                })
+            })
+            .collect()
+    };
+    let mut sparse = ladder(&want[..2]);
+    sparse.extend(ladder(&want[2..]));
+    close("sparse", &nums(&r["sparse"]), &sparse);
     assert_eq!(r["dense_shape"], serde_json::json!([16, 2, 3]));
-    // Dense CHW channel 0 (sin theta_x at k=0), row 0, column 2: u = x0 + 2.5 * w / 3.
-    let u = x0 + 2.5 * (x1 - x0) / 3.0;
-    let d = r["dense"][2].as_f64().expect("dense");
-    assert!((d - ((u - cx) / fx).atan().sin()).abs() < 2e-6);
+    // Dense CHW: channel (k * 2 + axis) * 2 + s at the cell centres of a 2 x 3 grid.
+    let mut dense = vec![0.0; 16 * 6];
+    for i in 0..2 {
+        for j in 0..3 {
+            let u = x0 + (j as f64 + 0.5) * (x1 - x0) / 3.0;
+            let v = y0 + (i as f64 + 0.5) * (y1 - y0) / 2.0;
+            let a = [((u - cx) / fx).atan(), ((v - cy) / fx).atan()];
+            for k in 0..4 {
+                for (axis, t) in a.iter().enumerate() {
+                    let f = f64::from(1 << k) * t;
+                    for (s, val) in [f.sin(), f.cos()].into_iter().enumerate() {
+                        dense[((k * 2 + axis) * 2 + s) * 6 + i * 3 + j] = val;
+                    }
+                }
+            }
+        }
+    }
+    close("dense", &nums(&r["dense"]), &dense);
 }
 
 #[test]

@@ -203,6 +203,7 @@ fn pipeline_frame(
 fn crop_pixels_and_dense_samples_are_the_same_points() {
     let (frame, c) = pipeline_frame("mono16");
     assert_eq!(c.crops_failed + c.crops_no_image, 0);
+    assert_eq!(frame.rois.len(), common::detections().detections.len());
     for roi in &frame.rois {
         let crop = &roi.crop;
         assert_eq!(

@@ -88,10 +88,15 @@ fn a_burst_larger_than_the_queues_is_bounded_and_counted() {
         ..Parameters::default()
     };
     let mut p = Pipeline::new(&params.pipeline_config());
+    let mut longest = 0;
     for s in 0..10_000 {
         p.push_detections(dets(s), s as u64);
         assert!(p.next_frame().is_none());
+        let q = p.queue_lengths();
+        assert!(q.detections <= 10, "{q:?}");
+        longest = longest.max(q.detections);
     }
+    assert_eq!(longest, 10, "the queue filled to its bound");
     let c = p.counters().clone();
     assert_eq!(c.frames_in, 10_000);
     assert_eq!(
@@ -108,6 +113,29 @@ fn a_burst_larger_than_the_queues_is_bounded_and_counted() {
     let out = drain(&mut p);
     assert_eq!(out.first().map(|f| f.0), Some(9_990));
     assert_eq!(out.len(), 10);
+
+    // Images and camera infos (exact policy) that no detections claim: bounded the same way.
+    let mut params = params;
+    params.crops_enabled = true;
+    let mut p = Pipeline::new(&params.pipeline_config());
+    let (mut images, mut infos) = (0, 0);
+    for s in 0..1_000 {
+        let stamp = Time { sec: s, nanosec: 0 };
+        let mut info = pinhole(500.0);
+        info.header.stamp = stamp;
+        p.push_camera_info(info);
+        let mut img = common::image();
+        img.header.stamp = stamp;
+        p.push_image(img);
+        let q = p.queue_lengths();
+        assert!(q.images <= 10 && q.camera_infos <= 10, "{q:?}");
+        (images, infos) = (images.max(q.images), infos.max(q.camera_infos));
+    }
+    assert_eq!(
+        (images, infos),
+        (10, 10),
+        "both queues filled to their bound"
+    );
 }
 
 #[test]

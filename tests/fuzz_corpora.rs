@@ -83,7 +83,18 @@ fn replay(target: &str, f: fn(&[u8])) {
         slowest.0,
         slowest.1.display()
     );
+    // Measured under 0.21 s in release on a quiet machine; the bound leaves room for a busy
+    // one, and still fails the pathological inputs the fuzzers found (53 s, 145 s).
+    assert!(
+        slowest.0 < SLOWEST_INPUT,
+        "{target}: {} takes {:?}",
+        slowest.1.display(),
+        slowest.0
+    );
 }
+
+/// No kept input may take this long (release build).
+const SLOWEST_INPUT: std::time::Duration = std::time::Duration::from_secs(2);
 
 #[test]
 fn cdr_inputs_corpus() {

@@ -71,6 +71,18 @@ fn cdr_and_schemas_agree_with_python_decoders() {
         &[inp.to_str().expect("utf8"), out.to_str().expect("utf8")],
     );
     assert_eq!(log.matches("ok ").count(), cases.len(), "{log}");
+    // The standard messages were decoded by rosbags' own definitions, not kpe_node's text.
+    for ty in [
+        s::CameraInfo::TYPE_NAME,
+        s::Image::TYPE_NAME,
+        d::DiagnosticArray::TYPE_NAME,
+    ] {
+        assert!(
+            log.lines()
+                .any(|l| l.starts_with(&format!("ok {ty}:")) && l.contains("built-in")),
+            "{ty}: {log}"
+        );
+    }
     let back: Vec<Value> =
         serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
     assert_eq!(back.len(), cases.len());

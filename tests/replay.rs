@@ -494,7 +494,10 @@ fn replay_with_crops_fills_them_and_counts_frames_without_images() {
     let (code, stdout, err) = kpe(&args);
     assert_eq!(code, 0, "{err}");
     assert_eq!(summary_numbers(&stdout).1, 5, "{stdout}");
-    for e in encodings(&out) {
+    let frames = encodings(&out);
+    assert_eq!(frames.len(), 5);
+    assert_eq!(frames.iter().map(|e| e.rois.len()).sum::<usize>(), 5 * 4);
+    for e in frames {
         for r in &e.rois {
             assert_eq!(
                 (r.crop.height, r.crop.width, r.crop.encoding.as_str()),
@@ -512,8 +515,11 @@ fn replay_with_crops_fills_them_and_counts_frames_without_images() {
         stdout.contains("frames without crops: 5 no matching image"),
         "{stdout}"
     );
+    let frames = encodings(&out2);
+    assert_eq!(frames.len(), 5);
+    assert_eq!(frames.iter().map(|e| e.rois.len()).sum::<usize>(), 5 * 4);
     assert!(
-        encodings(&out2)
+        frames
             .iter()
             .all(|e| e.rois.iter().all(|r| r.crop.data.is_empty()))
     );

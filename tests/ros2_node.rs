@@ -211,14 +211,29 @@ fn record_killed_with_sigkill_leaves_a_recoverable_file() {
         .lines()
         .find(|l| l.contains("recovered"))
         .unwrap_or_else(|| panic!("{stdout}"));
-    let n: Vec<u64> = line
+    // "...: recovered M messages in C complete chunks; the rest is lost"
+    let recovered = line.rsplit("recovered").next().unwrap_or_default();
+    let n: Vec<u64> = recovered
         .split(|c: char| !c.is_ascii_digit())
         .filter_map(|t| t.parse().ok())
         .collect();
+    assert_eq!(n.len(), 2, "{line}");
     assert!(
         n[0] > 0 && n[1] > 0,
         "messages and chunks recovered: {stdout}"
     );
+    // Every complete chunk, as the Python mcap library counts them in the same file.
+    let json = common::run_peer("count_chunks.py", &[path]);
+    let v: serde_json::Value = serde_json::from_str(json.trim()).expect("json");
+    assert_eq!(
+        (v["messages"].as_u64(), v["chunks"].as_u64()),
+        (Some(n[0]), Some(n[1])),
+        "{stdout}"
+    );
+    // The peer sent 400 frames (a camera info and detections each); the kill came before
+    // the end, so fewer were kept, and the recorder had been writing for seconds.
+    assert!(out.contains("sent 400"), "{out}");
+    assert!(n[0] < 800 && n[0] >= 100, "{stdout}");
     // replay reads what was recovered and writes a finalised file.
     let fixed = dir.join("fixed.mcap");
     let (code, stdout, err) =

@@ -23,6 +23,15 @@ pub struct AssembledFrame {
     pub image: Option<Image>,
 }
 
+/// The lengths of the assembler's queues. Each stays within `sync.queue_size`, detections
+/// within twice that between two calls that take frames out.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QueueLengths {
+    pub detections: usize,
+    pub images: usize,
+    pub camera_infos: usize,
+}
+
 #[derive(Debug)]
 pub struct FrameAssembler {
     policy: CameraInfoPolicy,
@@ -60,6 +69,15 @@ impl FrameAssembler {
             pending: VecDeque::new(),
             last_emitted: None,
             finished: false,
+        }
+    }
+
+    /// What each queue holds now: detections waiting, images, camera infos (exact policy).
+    pub fn queue_lengths(&self) -> QueueLengths {
+        QueueLengths {
+            detections: self.pending.len(),
+            images: self.images.len(),
+            camera_infos: self.infos.len(),
         }
     }
 

@@ -10,7 +10,7 @@ mod encoded_frame;
 mod problem;
 mod processor;
 
-pub use assembler::{AssembledFrame, FrameAssembler};
+pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
 pub use config::{CameraInfoPolicy, Mode, PipelineConfig};
 pub use counters::{Counters, ShmCounters};
 pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};

@@ -114,6 +114,11 @@ impl Pipeline {
         &self.counters
     }
 
+    /// What the frame assembler's queues hold now.
+    pub fn queue_lengths(&self) -> super::QueueLengths {
+        self.assembler.queue_lengths()
+    }
+
     pub fn config(&self) -> &PipelineConfig {
         &self.config
     }

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
+from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 SEPARATOR = "=" * 80 + "\n"
@@ -49,22 +50,45 @@ def plain(v):
     return v
 
 
-def same(a, b, path):
-    """Exact equality, except that float32 fields compare at float32 precision."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and set(a) == set(b), f"{path}: fields {sorted(a)} vs {sorted(b)}"
-        for k in a:
-            same(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert isinstance(b, list) and len(a) == len(b), f"{path}: length {len(a)} vs {len(b) if isinstance(b, list) else b}"
+def same(store, a, b, path, node):
+    """Exact equality, field by field by the type's definition in `store`: float32 fields at
+    float32 precision (JSON carries the shortest decimal of the f32), everything else exact."""
+    kind, desc = node
+    if kind == Nodetype.NAME:
+        fields = store.fielddefs[desc][1]
+        names = [f for f, _ in fields]
+        assert isinstance(a, dict) and isinstance(b, dict), f"{path}: {a!r} vs {b!r}"
+        assert set(a) == set(b) == set(names), f"{path}: fields {sorted(a)} vs {sorted(b)} vs {sorted(names)}"
+        for f, sub in fields:
+            same(store, a[f], b[f], f"{path}.{f}", sub)
+    elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        elem, count = desc
+        assert isinstance(a, list) and isinstance(b, list) and len(a) == len(b), f"{path}: length {a!r} vs {b!r}"
+        assert kind == Nodetype.SEQUENCE or len(a) == count, f"{path}: {len(a)} of {count}"
         for i, (x, y) in enumerate(zip(a, b)):
-            same(x, y, f"{path}[{i}]")
-    elif isinstance(a, bool) or isinstance(b, bool):
-        assert a == b and isinstance(a, bool) == isinstance(b, bool), f"{path}: {a!r} vs {b!r}"
-    elif isinstance(a, float) or isinstance(b, float):
-        assert a == b or np.float32(a) == np.float32(b), f"{path}: {a!r} vs {b!r}"
+            same(store, x, y, f"{path}[{i}]", elem)
     else:
-        assert a == b, f"{path}: {a!r} vs {b!r}"
+        base = desc[0]
+        if base == "float32":
+            assert np.float32(a) == np.float32(b), f"{path}: {a!r} vs {b!r}"
+        elif base == "bool":
+            assert a is b, f"{path}: {a!r} vs {b!r}"
+        else:
+            assert type(a) is type(b) and a == b, f"{path} ({base}): {a!r} vs {b!r}"
+
+
+def typestore(name, schema):
+    """rosbags' own definitions when it has the type (the standard messages: independent of
+    kpe_node's schema text), else the type registered from `schema` (vision_msgs, kpe_msgs)."""
+    builtin = get_typestore(Stores.ROS2_HUMBLE)
+    if name in builtin.types:
+        return builtin, "rosbags' built-in definition"
+    store = get_typestore(Stores.EMPTY)
+    types = {}
+    for full, text in sections(name, schema):
+        types.update(get_types_from_msg(text, full))
+    store.register(types)
+    return store, "the schema"
 
 
 def main():
@@ -72,18 +96,15 @@ def main():
     out = []
     for case in cases:
         name, schema, raw = case["type"], case["schema"], bytes.fromhex(case["cdr"])
-        store = get_typestore(Stores.EMPTY)
-        types = {}
-        for full, text in sections(name, schema):
-            types.update(get_types_from_msg(text, full))
-        store.register(types)
+        store, source = typestore(name, schema)
         by_rosbags = plain(store.deserialize_cdr(raw, name))
         by_mcap = plain(generate_dynamic(name, schema)[name](raw))
-        same(case["values"], by_rosbags, f"{name} (rosbags)")
-        same(case["values"], by_mcap, f"{name} (mcap-ros2-support)")
+        root = (Nodetype.NAME, name)
+        same(store, case["values"], by_rosbags, f"{name} (rosbags, {source})", root)
+        same(store, case["values"], by_mcap, f"{name} (mcap-ros2-support)", root)
         encoded = serialize_dynamic(name, schema)[name](case["values"])
         out.append({"type": name, "values": case["values"], "cdr": bytes(encoded).hex()})
-        print(f"ok {name}: {len(raw)} bytes decoded by rosbags and mcap-ros2-support")
+        print(f"ok {name}: {len(raw)} bytes decoded by rosbags ({source}) and mcap-ros2-support")
     json.dump(out, open(sys.argv[2], "w"))
 
 

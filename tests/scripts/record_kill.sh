@@ -15,3 +15,4 @@ wait $rec
 echo "record exit $?"
 wait $peer
 echo "peer exit $?"
+cat "$log/peer.out"
