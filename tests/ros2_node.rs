@@ -175,6 +175,8 @@ fn replay_publishes_encodings_and_inputs_over_ros2() {
         "{out}"
     );
     assert!(out.contains("iceoryx2: 30 frames sent"), "{out}");
+    // ... and the shared-memory consumer received each of them, checked in f64.
+    assert!(out.contains("ok 30 frames"), "{out}");
 }
 
 #[test]

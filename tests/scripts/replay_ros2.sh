@@ -1,16 +1,25 @@
 #!/bin/bash
 # replay --publish both --publish-inputs: a Cyclone peer receives every encoding and every
-# input message. Env: KPE, PY, DIR (scratch folder). Run inside netns.sh.
+# input message, and a shared-memory consumer (the Python example's, via check_shm.py) every
+# frame, checked in f64. Env: KPE, PY, DIR (scratch folder). Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
+svc="kpe_test/replay_ros2/$$"
 "$KPE" synth --out "$DIR/in.mcap" --frames 30 >/dev/null || exit 1
 timeout 90 "$PY" "$peers/dds_peer.py" listen 30 30 60 >"$DIR/peer.out" &
 peer=$!
+timeout 120 "$PY" "$peers/check_shm.py" "$DIR/in.mcap" "$svc" 4 2 2 30 >"$DIR/shm.out" &
+shm=$!
+# The shared-memory subscriber says "ready" once it holds the service.
+for _ in $(seq 1 300); do grep -q ready "$DIR/shm.out" 2>/dev/null && break; sleep 0.1; done
 "$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 2 \
-  --ros-args -p iceoryx2.service:="kpe_test/replay_ros2/$$"
+  --ros-args -p iceoryx2.service:="$svc" -p iceoryx2.buffer_size:=64 \
+  -p mode:=both -p dense.height:=2 -p dense.width:=2
 rrc=$?
 wait $peer
 prc=$?
-cat "$DIR/peer.out"
-echo "replay=$rrc peer=$prc"
-[ $rrc -eq 0 ] && [ $prc -eq 0 ]
+wait $shm
+src=$?
+cat "$DIR/peer.out" "$DIR/shm.out"
+echo "replay=$rrc peer=$prc shm=$src"
+[ $rrc -eq 0 ] && [ $prc -eq 0 ] && [ $src -eq 0 ]

@@ -40,12 +40,28 @@ impl ShmSettings {
 pub enum ShmError {
     #[error("iceoryx2.service {0:?} is not a valid iceoryx2 service name")]
     BadServiceName(String),
+    #[error("iceoryx2 node name {0:?} is not valid")]
+    NodeName(String),
+    #[error("iceoryx2 payload alignment {0} is not a power of two")]
+    Alignment(usize),
     #[error("iceoryx2 node: {0}")]
-    Node(String),
-    #[error("iceoryx2 service {service:?}: {reason}")]
-    Service { service: String, reason: String },
+    Node(#[source] iceoryx2::node::NodeCreationFailure),
+    #[error(
+        "iceoryx2 service {service:?}: {source} (another process may hold it with other settings)"
+    )]
+    Service {
+        service: String,
+        #[source]
+        source: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError,
+    },
     #[error("iceoryx2 publisher: {0}")]
-    Publisher(String),
+    Publisher(#[source] iceoryx2::port::publisher::PublisherCreateError),
+    #[error("iceoryx2 subscriber: {0}")]
+    Subscriber(#[source] iceoryx2::port::subscriber::SubscriberCreateError),
+    #[error("iceoryx2 receive: {0}")]
+    Receive(#[source] iceoryx2::port::ReceiveError),
+    #[error("a received frame does not match its header: {0}")]
+    BadFrame(#[source] super::LayoutError),
 }
 
 /// What happened to one frame on the shared-memory side.
@@ -88,10 +104,8 @@ pub fn open_service(
         .as_str()
         .try_into()
         .map_err(|_| ShmError::BadServiceName(s.service.clone()))?;
-    let align = Alignment::new(super::BLOCK_ALIGN).ok_or_else(|| ShmError::Service {
-        service: s.service.clone(),
-        reason: "bad alignment".into(),
-    })?;
+    let align =
+        Alignment::new(super::BLOCK_ALIGN).ok_or(ShmError::Alignment(super::BLOCK_ALIGN))?;
     node.service_builder(&name)
         .publish_subscribe::<[u8]>()
         .user_header::<KpeFrameHeader>()
@@ -99,9 +113,9 @@ pub fn open_service(
         .max_subscribers(s.max_subscribers)
         .subscriber_max_buffer_size(s.buffer_size)
         .open_or_create()
-        .map_err(|e| ShmError::Service {
+        .map_err(|source| ShmError::Service {
             service: s.service.clone(),
-            reason: format!("{e:?} (another process may hold it with other settings)"),
+            source,
         })
 }
 
@@ -111,12 +125,12 @@ pub fn create_node(name: &str) -> Result<Node<ipc::Service>, ShmError> {
     set_log_level_from_env_or(LogLevel::Error);
     let name: NodeName = name
         .try_into()
-        .map_err(|e| ShmError::Node(format!("name: {e:?}")))?;
+        .map_err(|_| ShmError::NodeName(name.to_string()))?;
     NodeBuilder::new()
         .name(&name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(|e| ShmError::Node(format!("{e:?}")))
+        .map_err(ShmError::Node)
 }
 
 impl ShmPublisher {
@@ -130,7 +144,7 @@ impl ShmPublisher {
             .initial_max_slice_len(INITIAL_SLICE_LEN)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| ShmError::Publisher(format!("{e:?}")))?;
+            .map_err(ShmError::Publisher)?;
         Ok(Self {
             node,
             publisher,

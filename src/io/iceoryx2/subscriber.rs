@@ -30,7 +30,7 @@ impl ShmSubscriber {
         let subscriber = service
             .subscriber_builder()
             .create()
-            .map_err(|e| ShmError::Publisher(format!("subscriber: {e:?}")))?;
+            .map_err(ShmError::Subscriber)?;
         Ok(Self {
             node,
             subscriber,
@@ -41,15 +41,11 @@ impl ShmSubscriber {
     /// The next frame, if one is waiting. A frame whose header does not describe its payload
     /// is an error, not a panic.
     pub fn receive(&self) -> Result<Option<ReceivedFrame>, ShmError> {
-        let Some(sample) = self
-            .subscriber
-            .receive()
-            .map_err(|e| ShmError::Publisher(format!("receive: {e:?}")))?
-        else {
+        let Some(sample) = self.subscriber.receive().map_err(ShmError::Receive)? else {
             return Ok(None);
         };
         let layout = FrameLayout::from_header(sample.user_header(), sample.payload().len())
-            .map_err(|e| ShmError::Publisher(format!("bad frame: {e}")))?;
+            .map_err(ShmError::BadFrame)?;
         Ok(Some(ReceivedFrame { sample, layout }))
     }
 
