@@ -1029,3 +1029,90 @@ fn every_bad_calibration_class_is_an_error() {
     nan_d.d[0] = f64::NAN;
     assert!(CameraModel::new(&nan_d, LensMode::Pinhole, false).is_ok());
 }
+
+/// The pipeline's `points_beyond_fold` counter: for a wide fisheye whose fold lies inside the
+/// image, it equals the number of sample points (sparse and dense) the reference puts beyond
+/// the fold, and the encodings there follow SPEC's fold-edge rule.
+#[test]
+fn the_pipeline_counts_points_beyond_the_fold() {
+    use kpe_node::config::Parameters;
+    use kpe_node::msgs::vision_msgs::{Detection2D, Detection2DArray};
+    use kpe_node::pipeline::Pipeline;
+    // theta_d = theta (1 - 0.12 theta^2) folds at theta = 1.667 (95.5 degrees off axis).
+    let mut cam = info(
+        1000,
+        800,
+        200.0,
+        200.0,
+        500.0,
+        400.0,
+        "equidistant",
+        vec![-0.12, 0.0, 0.0, 0.0],
+    );
+    cam.header.stamp.sec = 7;
+    let r = Reference::new(&cam);
+    let mut p = Parameters::default();
+    for (k, v) in [
+        ("mode", "both"),
+        ("dense.height", "8"),
+        ("dense.width", "8"),
+    ] {
+        p.set_from_str(k, v).expect(k);
+    }
+    let mut pipe = Pipeline::new(&p.pipeline_config());
+    pipe.push_camera_info(cam);
+    let mut det = Detection2D::default();
+    (det.bbox.center.position.x, det.bbox.center.position.y) = (499.5, 399.5);
+    (det.bbox.size_x, det.bbox.size_y) = (999.0, 799.0);
+    let mut dets = Detection2DArray {
+        detections: vec![det],
+        ..Detection2DArray::default()
+    };
+    dets.header.stamp.sec = 7;
+    pipe.push_detections(dets, 0);
+    let frame = pipe.next_frame().expect("a frame").to_message();
+    assert_eq!(frame.rois.len(), 1);
+    let roi = &frame.rois[0];
+    let (x0, y0, x1, y1) = (roi.x_min, roi.y_min, roi.x_max, roi.y_max);
+    let mut points = vec![
+        ((x0 + x1) / 2.0, (y0 + y1) / 2.0),
+        (x0, y0),
+        (x0, y1),
+        (x1, y0),
+        (x1, y1),
+    ];
+    for i in 0..8 {
+        for j in 0..8 {
+            points.push((
+                x0 + (j as f64 + 0.5) * (x1 - x0) / 8.0,
+                y0 + (i as f64 + 0.5) * (y1 - y0) / 8.0,
+            ));
+        }
+    }
+    let rays: Vec<RefRay> = points.iter().map(|(u, v)| r.ray(*u, *v)).collect();
+    assert!(!rays.contains(&RefRay::Unsure));
+    let beyond = rays
+        .iter()
+        .filter(|x| matches!(x, RefRay::BeyondFold(_)))
+        .count() as u64;
+    assert!(
+        beyond >= 4,
+        "the corners at least lie beyond the fold: {beyond}"
+    );
+    assert_eq!(pipe.counters().points_beyond_fold, beyond);
+    // The corner angles are the fold edge's in each corner's direction.
+    for (k, ray) in rays[1..5].iter().enumerate() {
+        let Some([x, y, z]) = ray.dir() else {
+            panic!("corner {k}")
+        };
+        let (tx, ty) = (x.atan2(z), y.atan2(z));
+        let got = (
+            f64::from(roi.angles[2 + 2 * k]),
+            f64::from(roi.angles[3 + 2 * k]),
+        );
+        assert!(
+            (got.0 - tx).abs() <= 2e-6 && (got.1 - ty).abs() <= 2e-6,
+            "corner {k}: {got:?} vs ({tx}, {ty})"
+        );
+    }
+}
