@@ -1007,6 +1007,36 @@ fn every_bad_calibration_class_is_an_error() {
         bad(&|i| i.d = vec![0.1; 7]),
         CalibrationError::WrongDistortionLength { .. }
     ));
+    // The coefficient count decides (SPEC §2): either radial-tangential name takes 4, 5 or
+    // 8, and 12 or 14 (thin prism, tilt) are unsupported, said so.
+    for (model, n) in [
+        ("plumb_bob", 8),
+        ("rational_polynomial", 5),
+        ("rational_polynomial", 4),
+    ] {
+        let mut i = good.clone();
+        i.distortion_model = model.into();
+        i.d = (0..n).map(|k| 0.01 / (k + 1) as f64).collect();
+        let m = CameraModel::new(&i, LensMode::Auto, false).expect(model);
+        // The same lens as the 8 coefficients with the missing ones zero.
+        let mut padded = i.clone();
+        padded.d.resize(8, 0.0);
+        padded.distortion_model = "rational_polynomial".into();
+        let p = CameraModel::new(&padded, LensMode::Auto, false).expect("padded");
+        assert_eq!(
+            m.ray(600.0, 450.0).dir,
+            p.ray(600.0, 450.0).dir,
+            "{model} {n}"
+        );
+    }
+    for n in [12, 14] {
+        let e = bad(&|i| i.d = vec![0.01; n]);
+        assert!(
+            matches!(e, CalibrationError::UnsupportedCoefficients { got, .. } if got == n),
+            "{e}"
+        );
+        assert!(e.to_string().contains("not supported"), "{e}");
+    }
     assert!(matches!(
         bad(&|i| {
             i.distortion_model = "equidistant".into();

@@ -57,6 +57,10 @@ pub enum CalibrationError {
         expected: &'static str,
         got: usize,
     },
+    #[error(
+        "distortion model {model} with {got} coefficients (thin prism or tilt terms) is not supported: kpe_node takes 4, 5 or 8"
+    )]
+    UnsupportedCoefficients { model: String, got: usize },
     #[error("image size is zero ({width}x{height} after roi and binning)")]
     EmptyImage { width: u32, height: u32 },
 }
@@ -233,9 +237,17 @@ impl CameraModel {
             return Err(CalibrationError::DistortionOutOfRange { index, value });
         }
         let name = info.distortion_model.as_str();
+        // As in OpenCV and image_geometry, the coefficient count decides, not the name (drivers
+        // publish rational_polynomial with 5 and plumb_bob with 8); missing ones are zero.
+        let radtan = matches!(name, "plumb_bob" | "rational_polynomial");
+        if radtan && matches!(d.len(), 12 | 14) {
+            return Err(CalibrationError::UnsupportedCoefficients {
+                model: name.to_string(),
+                got: d.len(),
+            });
+        }
         let (expected, ok): (&'static str, bool) = match name {
-            "plumb_bob" => ("4 or 5", matches!(d.len(), 0 | 4 | 5)),
-            "rational_polynomial" => ("8", matches!(d.len(), 0 | 8)),
+            "plumb_bob" | "rational_polynomial" => ("4, 5 or 8", matches!(d.len(), 0 | 4 | 5 | 8)),
             "equidistant" | "fisheye" => ("4", matches!(d.len(), 0 | 4)),
             "" if d.iter().all(|v| *v == 0.0) => ("0", true),
             _ => return Err(CalibrationError::UnknownModel(name.to_string())),
