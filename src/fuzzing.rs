@@ -71,6 +71,7 @@ pub fn mcap_input(data: &[u8]) {
         iceoryx2: false,
         ros2: false,
         publish_inputs: false,
+        output: Default::default(),
     };
     let _ = replay_log(&log, None, &params, &RosArgs::default(), &opts);
 }

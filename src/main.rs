@@ -63,6 +63,8 @@ enum Command {
         /// Stop after this many seconds (default: at SIGINT/SIGTERM).
         #[arg(long)]
         duration: Option<f64>,
+        #[command(flatten)]
+        compression: CompressionArgs,
     },
     /// Measure encoder throughput against memcpy, in the same run.
     Bench {
@@ -70,6 +72,46 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// MCAP chunk compression of an output file, as rosbag2's storage options allow.
+#[derive(clap::Args, Clone, Copy)]
+struct CompressionArgs {
+    /// Chunk compression of the output file.
+    #[arg(long, value_enum, default_value_t = CompressionArg::Zstd)]
+    compression: CompressionArg,
+    /// Compression level: zstd 1..=22, lz4 1..=16; 0 (the default) is the compressor's own.
+    #[arg(long, default_value_t = 0)]
+    compression_level: u32,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum CompressionArg {
+    Zstd,
+    Lz4,
+    None,
+}
+
+impl CompressionArgs {
+    fn writer_options(self) -> Result<kpe_node::io::mcap::WriterOptions, Failure> {
+        use kpe_node::io::mcap::{ChunkCompression, WriterOptions};
+        let (compression, max) = match self.compression {
+            CompressionArg::Zstd => (ChunkCompression::Zstd, 22),
+            CompressionArg::Lz4 => (ChunkCompression::Lz4, 16),
+            CompressionArg::None => (ChunkCompression::None, 0),
+        };
+        if self.compression_level > max {
+            return Err(usage(&match max {
+                0 => "--compression-level needs --compression zstd or lz4".to_string(),
+                _ => format!("--compression-level must be 0..={max} for this compression"),
+            }));
+        }
+        Ok(WriterOptions {
+            compression,
+            level: self.compression_level,
+            chunk_size: None,
+        })
+    }
 }
 
 #[derive(clap::Args)]
@@ -97,6 +139,8 @@ struct ReplayArgs {
     /// With --publish ros2|both: publish the input messages too, as `ros2 bag play` does.
     #[arg(long)]
     publish_inputs: bool,
+    #[command(flatten)]
+    compression: CompressionArgs,
 }
 
 #[derive(clap::Args)]
@@ -139,6 +183,7 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         delay,
         no_passthrough,
         publish_inputs,
+        compression,
         ..
     } = args;
     if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
@@ -158,6 +203,7 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
         ros2: matches!(publish, Publish::Ros2 | Publish::Both),
         publish_inputs: *publish_inputs,
+        output: compression.writer_options()?,
     };
     commands::replay::run(input, out, &p, ros, &opts)
 }
@@ -168,6 +214,7 @@ fn record(
     out: &std::path::Path,
     topics: &[String],
     duration: Option<f64>,
+    compression: CompressionArgs,
 ) -> Result<(), Failure> {
     let p = config::resolve_parameters(ros, &cli.params_file).map_err(Failure::usage)?;
     if duration.is_some_and(|d| !(d.is_finite() && d > 0.0 && d < 1e9)) {
@@ -176,6 +223,7 @@ fn record(
     let opts = kpe_node::io::ros2::record::RecordOptions {
         topics: topics.to_vec(),
         duration: duration.map(std::time::Duration::from_secs_f64),
+        output: compression.writer_options()?,
     };
     let s = kpe_node::io::ros2::record::record(out, &p, ros, &opts)?;
     let per: Vec<String> = s
@@ -237,7 +285,8 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             out,
             topics,
             duration,
-        }) => record(&cli, &ros, out, topics, *duration),
+            compression,
+        }) => record(&cli, &ros, out, topics, *duration, *compression),
         Some(Command::Run) | None => Ok(kpe_node::io::ros2::run(params()?, &ros)?),
     }
 }

@@ -583,3 +583,73 @@ fn replay_streams_the_input_so_memory_does_not_grow_with_the_file() {
     );
     assert!(rss[1] < rss[0] + 8 * 1024, "peak {rss:?} KiB (small, big)");
 }
+
+#[test]
+fn compression_options_change_only_the_chunks() {
+    let dir = common::temp_dir("replay_compression");
+    let inp = dir.join("in.mcap");
+    let (code, _, err) = kpe(&["synth", "--out", s(&inp), "--frames", "40"]);
+    assert_eq!(code, 0, "{err}");
+    let run = |name: &str, extra: &[&str]| -> serde_json::Value {
+        let out = dir.join(format!("{name}.mcap"));
+        let mut args = vec!["replay", s(&inp), "--out", s(&out)];
+        args.extend(extra);
+        let (code, stdout, err) = kpe(&args);
+        assert_eq!(code, 0, "{name}: {stdout}{err}");
+        let json = common::run_peer("mcap_payloads.py", &[s(&out)]);
+        serde_json::from_str(json.trim()).expect("json")
+    };
+    let zstd = run("zstd", &[]);
+    let cases = [
+        ("lz4", vec!["--compression", "lz4"], "lz4"),
+        ("none", vec!["--compression", "none"], ""),
+        (
+            "zstd19",
+            vec!["--compression", "zstd", "--compression-level", "19"],
+            "zstd",
+        ),
+        (
+            "lz4_9",
+            vec!["--compression", "lz4", "--compression-level", "9"],
+            "lz4",
+        ),
+    ];
+    assert_eq!(zstd["compressions"], serde_json::json!(["zstd"]), "{zstd}");
+    // 40 camera infos, 40 detections, 40 encodings.
+    assert_eq!(zstd["messages"], 120, "{zstd}");
+    for (name, args, kind) in &cases {
+        let v = run(name, args);
+        assert_eq!(v["compressions"], serde_json::json!([kind]), "{name}: {v}");
+        assert_eq!(v["messages"], zstd["messages"], "{name}");
+        assert_eq!(v["sha256"], zstd["sha256"], "{name}: the same messages");
+    }
+    // Deterministic for each option.
+    let again = dir.join("lz4_again.mcap");
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&again),
+        "--compression",
+        "lz4",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read(&again).expect("read"),
+        std::fs::read(dir.join("lz4.mcap")).expect("read")
+    );
+    // Levels a compression does not have are usage errors, one line each.
+    for bad in [
+        vec!["--compression", "none", "--compression-level", "3"],
+        vec!["--compression-level", "23"],
+        vec!["--compression", "lz4", "--compression-level", "17"],
+    ] {
+        let out = dir.join("bad.mcap");
+        let mut args = vec!["replay", s(&inp), "--out", s(&out)];
+        args.extend(&bad);
+        let (code, _, err) = kpe(&args);
+        assert_eq!(code, 2, "{bad:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("--compression-level"), "{err}");
+    }
+}

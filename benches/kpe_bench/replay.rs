@@ -88,6 +88,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         ros2: false,
         publish_inputs: false,
         progress: false,
+        output: Default::default(),
     };
 
     let (read_decode_s, _) = best_of(3, || {

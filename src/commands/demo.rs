@@ -42,6 +42,7 @@ pub fn run(dir: &Path) -> CmdResult {
         ros2: false,
         publish_inputs: false,
         progress: true,
+        output: Default::default(),
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;
     drop(log);

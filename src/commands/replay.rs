@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs};
-use crate::io::mcap::{InputLog, QosProfile, ReadOutcome, Ros2McapWriter};
+use crate::io::mcap::{InputLog, QosProfile, ReadOutcome, Ros2McapWriter, WriterOptions};
 use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
 use crate::io::wiring::{self, Topics};
 use crate::io::{McapOutput, OutputError, Outputs};
@@ -36,6 +36,8 @@ pub struct ReplayOptions {
     pub ros2: bool,
     /// With `ros2`: republish the input messages too (`--publish-inputs`).
     pub publish_inputs: bool,
+    /// The output file's chunk compression (`--compression`, `--compression-level`).
+    pub output: WriterOptions,
 }
 
 /// The closing numbers of a replay.
@@ -168,7 +170,7 @@ fn open_outputs(
     let mut outputs = Outputs::default();
     outputs.shm = wiring::shm_publisher(params, opts.iceoryx2).map_err(anyhow::Error::from)?;
     if let Some(p) = out {
-        let mut writer = Ros2McapWriter::create(p)?;
+        let mut writer = Ros2McapWriter::create_with(p, &opts.output)?;
         let channel = writer.add_channel(
             &topics.output,
             RoiEncodingArray::TYPE_NAME,

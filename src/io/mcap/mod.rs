@@ -6,4 +6,4 @@ mod writer;
 
 pub use qos::{QosProfile, offered_qos_yaml};
 pub use reader::{BoundedMessages, InputError, InputLog, LogFile, ReadOutcome, RecordError};
-pub use writer::{Ros2McapWriter, WriterError};
+pub use writer::{ChunkCompression, Ros2McapWriter, WriterError, WriterOptions};

@@ -27,6 +27,25 @@ pub enum WriterError {
     UnknownType(String),
 }
 
+/// How chunks are compressed (`--compression`, `--compression-level`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChunkCompression {
+    #[default]
+    Zstd,
+    Lz4,
+    None,
+}
+
+/// The writer's options; the default is rosbag2's: zstd at its default level, 768 KiB chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriterOptions {
+    pub compression: ChunkCompression,
+    /// 0: the compressor's default.
+    pub level: u32,
+    /// Largest uncompressed chunk; `None`: the mcap crate's default.
+    pub chunk_size: Option<u64>,
+}
+
 pub struct Ros2McapWriter {
     w: Writer<BufWriter<File>>,
     sequences: BTreeMap<u16, u32>,
@@ -34,7 +53,7 @@ pub struct Ros2McapWriter {
 
 impl Ros2McapWriter {
     pub fn create(path: &Path) -> Result<Self, WriterError> {
-        Self::create_with_chunk_size(path, None)
+        Self::create_with(path, &WriterOptions::default())
     }
 
     /// As [`Self::create`], with chunks of at most `chunk_size` uncompressed bytes (the mcap
@@ -44,17 +63,33 @@ impl Ros2McapWriter {
         path: &Path,
         chunk_size: Option<u64>,
     ) -> Result<Self, WriterError> {
+        Self::create_with(
+            path,
+            &WriterOptions {
+                chunk_size,
+                ..WriterOptions::default()
+            },
+        )
+    }
+
+    pub fn create_with(path: &Path, o: &WriterOptions) -> Result<Self, WriterError> {
         let file = File::create(path).map_err(|source| WriterError::Create {
             path: path.display().to_string(),
             source,
         })?;
+        let compression = match o.compression {
+            ChunkCompression::Zstd => Some(Compression::Zstd),
+            ChunkCompression::Lz4 => Some(Compression::Lz4),
+            ChunkCompression::None => None,
+        };
         let w = WriteOptions::new()
             .profile("ros2")
             .library(format!("kpe_node {}", env!("CARGO_PKG_VERSION")))
-            .compression(Some(Compression::Zstd))
+            .compression(compression)
+            .compression_level(o.level)
             // Single-threaded zstd: output independent of the machine's core count.
             .compression_threads(0)
-            .chunk_size(chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
+            .chunk_size(o.chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
             .create(BufWriter::new(file))?;
         Ok(Self {
             w,

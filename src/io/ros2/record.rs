@@ -16,7 +16,7 @@ use serde::{Serialize, de::DeserializeOwned};
 use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
 use super::runtime::{Shutdown, block_on};
 use crate::config::{Parameters, QosInput, RosArgs};
-use crate::io::mcap::{QosProfile, Ros2McapWriter, WriterError};
+use crate::io::mcap::{QosProfile, Ros2McapWriter, WriterError, WriterOptions};
 use crate::io::wiring::Topics;
 use crate::msgs::RosMessage;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
@@ -30,6 +30,8 @@ pub struct RecordOptions {
     /// Topics (after remapping); empty: the three inputs and the output.
     pub topics: Vec<String>,
     pub duration: Option<Duration>,
+    /// Chunk compression; the chunk size is the recorder's own (64 KiB).
+    pub output: WriterOptions,
 }
 
 /// How a recording ended.
@@ -196,7 +198,13 @@ async fn record_async(
     let topics = topics_to_record(params, ros, &opts.topics)?;
     let mut graph = RosGraph::new(ros, "kpe_record", NodeOptions::new())?;
     // 64 KiB chunks: if the recorder is killed, the file is readable up to the last one.
-    let mut writer = Ros2McapWriter::create_with_chunk_size(out, Some(64 * 1024))?;
+    let mut writer = Ros2McapWriter::create_with(
+        out,
+        &WriterOptions {
+            chunk_size: Some(64 * 1024),
+            ..opts.output
+        },
+    )?;
     let in_reliable = params.qos_input == QosInput::Reliable;
     let mut channels = Vec::new();
     let mut subs = Subs::default();
