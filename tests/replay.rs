@@ -653,3 +653,32 @@ fn compression_options_change_only_the_chunks() {
         assert!(err.contains("--compression-level"), "{err}");
     }
 }
+
+#[test]
+fn a_log_without_the_detections_topic_is_one_line_listing_its_topics_and_exit_1() {
+    let dir = common::temp_dir("replay_no_detections");
+    let inp = dir.join("in.mcap");
+    let (code, _, err) = kpe(&["synth", "--out", s(&inp), "--frames", "3"]);
+    assert_eq!(code, 0, "{err}");
+    // Remapped away: the log's /detections is not the topic the node reads.
+    let out = dir.join("out.mcap");
+    let (code, stdout, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&out),
+        "--ros-args",
+        "-r",
+        "/detections:=/front/detections",
+    ]);
+    assert_eq!(code, 1, "{stdout}{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    for want in [
+        "no /front/detections topic",
+        "/camera/camera_info (sensor_msgs/msg/CameraInfo)",
+        "/detections (vision_msgs/msg/Detection2DArray)",
+    ] {
+        assert!(err.contains(want), "{want}: {err}");
+    }
+    assert!(!out.exists(), "no output file is left behind");
+}

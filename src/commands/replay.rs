@@ -53,6 +53,8 @@ pub struct ReplaySummary {
     pub iceoryx2: Option<ShmCounters>,
     /// ROS 2 counters, when frames were published there.
     pub ros2: Option<Ros2ReplayCounters>,
+    /// Every topic of the input with its type (the channels seen while reading).
+    pub topics: BTreeMap<String, String>,
 }
 
 impl ReplaySummary {
@@ -316,11 +318,18 @@ pub fn replay_log(
         (&topics.image, Image::TYPE_NAME),
     ];
     let mut checked = BTreeSet::new();
+    let mut seen_topics = BTreeMap::new();
     let mut consumed: u64 = 0;
     let start = Instant::now();
     let outcome = log.for_each_message(|m| -> Result<(), Failure> {
         if checked.insert(m.channel.id) {
             check_channel(&m.channel, &want).map_err(Failure::Runtime)?;
+            let ty = m
+                .channel
+                .schema
+                .as_ref()
+                .map_or("(no schema)", |s| s.name.as_str());
+            seen_topics.insert(m.channel.topic.clone(), ty.to_string());
         }
         pacer.wait_for(m.log_time);
         passthrough.write(&mut outputs, m)?;
@@ -338,7 +347,9 @@ pub fn replay_log(
     pipeline.finish();
     outputs.emit(&mut pipeline, |_| {})?;
     progress.finish_and_clear();
-    Ok(summarise(outcome, start, pipeline, outputs, ros2)?)
+    let mut summary = summarise(outcome, start, pipeline, outputs, ros2)?;
+    summary.topics = seen_topics;
+    Ok(summary)
 }
 
 /// The closing numbers; closes the output file.
@@ -370,6 +381,7 @@ fn summarise(
             encodings_published: published.unwrap_or(0),
             ..r.counters
         }),
+        topics: BTreeMap::new(),
     })
 }
 
@@ -382,6 +394,25 @@ pub fn run(
 ) -> CmdResult {
     let log = InputLog::open(input, limit_usize(params.max_message_bytes))?;
     let summary = replay_log(&log, Some(out), params, ros, opts)?;
+    let detections = Topics::new(params, ros).detections;
+    if !summary.topics.contains_key(&detections) {
+        // Nothing to encode: no output file, and the reason in one line.
+        let _ = std::fs::remove_file(out);
+        let held: Vec<String> = summary
+            .topics
+            .iter()
+            .map(|(t, ty)| format!("{t} ({ty})"))
+            .collect();
+        return Err(Failure::Runtime(anyhow!(
+            "{} has no {detections} topic (topics.detections, after remapping); it holds: {}",
+            input.display(),
+            if held.is_empty() {
+                "no messages".to_string()
+            } else {
+                held.join(", ")
+            }
+        )));
+    }
     summary.print();
     Ok(())
 }
