@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+use std::io::Write;
 use std::os::fd::AsRawFd;
 use std::path::PathBuf;
 use std::process::Command;
@@ -233,7 +234,9 @@ fn provision_venv() -> PathBuf {
     if ready() {
         return python;
     }
-    eprintln!(
+    // Straight to stderr, past the test harness's capture: the one line a user sees.
+    let _ = writeln!(
+        std::io::stderr(),
         "kpe_node tests: installing the Python peers (tests/requirements.txt) into {} once",
         dir.display()
     );
