@@ -132,18 +132,24 @@ fn print_file(file: &LogFile, max_record_bytes: usize) -> anyhow::Result<()> {
         "topic", "type", "count", "rate Hz"
     );
     for c in s.channels.values() {
-        let secs = c.last.saturating_sub(c.first) as f64 / 1e9;
-        let rate = if secs > 0.0 && c.count > 1 {
-            (c.count - 1) as f64 / secs
-        } else {
-            0.0
-        };
         println!(
-            "  {:<28} {:<36} {:>8} {:>9.2}",
-            c.topic, c.type_name, c.count, rate
+            "  {:<28} {:<36} {:>8} {:>9}",
+            c.topic,
+            c.type_name,
+            c.count,
+            rate(c.count, c.last.saturating_sub(c.first))
         );
     }
     Ok(())
+}
+
+/// Messages per second over a topic's span of log time, or "-" when it spans less than a
+/// millisecond (one message, or messages that share a stamp: no rate to speak of).
+fn rate(count: u64, span_ns: u64) -> String {
+    if count < 2 || span_ns < 1_000_000 {
+        return "-".into();
+    }
+    format!("{:.2}", (count - 1) as f64 / (span_ns as f64 / 1e9))
 }
 
 /// The first encodings message with ROIs, and how many could not be decoded before it.
@@ -211,4 +217,17 @@ fn print_sample(log: &InputLog) {
         r.dense_width,
         r.dense.len()
     );
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn rates_only_where_a_topic_spans_time() {
+        assert_eq!(super::rate(1, 0), "-");
+        assert_eq!(super::rate(10, 0), "-");
+        // Ten messages 27 ns apart in all (a bag whose stamps barely differ): no rate.
+        assert_eq!(super::rate(10, 27), "-");
+        assert_eq!(super::rate(31, 1_000_000_000), "30.00");
+        assert_eq!(super::rate(2, 1_000_000), "1000.00");
+    }
 }

@@ -112,7 +112,7 @@ impl ReplaySummary {
         }
         if c.inputs_bad_payload + c.queue_drops + c.points_beyond_fold > 0 {
             println!(
-                "also: {} undecodable camera info/image messages, {} queue drops, {} sample points beyond a lens fold",
+                "also: {} undecodable camera info/image messages, {} queue drops, {} sample points past the lens's fold (encoded at its edge, as SPEC section 2 says)",
                 c.inputs_bad_payload, c.queue_drops, c.points_beyond_fold
             );
         }
