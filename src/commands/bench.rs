@@ -73,6 +73,12 @@ fn best_rate(reps: usize, min: Duration, mut f: impl FnMut() -> u64) -> f64 {
 #[derive(Serialize)]
 struct Report {
     sparse_ns_per_roi: f64,
+    /// Sparse through KITTI's raw distortion, frames of 30 boxes.
+    sparse_plumb_bob_ns_per_roi: f64,
+    /// Sparse through a 190-degree equidistant fisheye, frames of 30 boxes.
+    sparse_fisheye_ns_per_roi: f64,
+    /// `replay` of 3000 synthetic frames x 30 boxes (sparse, default options, output file).
+    replay_rois_per_s: f64,
     dense_bytes_per_s: f64,
     dense_plumb_bob_bytes_per_s: f64,
     memcpy_bytes_per_s: f64,
@@ -184,23 +190,89 @@ fn crops_rate() -> anyhow::Result<(f64, f64)> {
     Ok((rate, copy))
 }
 
-pub fn run(json: bool) -> CmdResult {
-    let pin = CameraModel::new(&kitti_camera(false), LensMode::Auto, false)?;
-    let dist = CameraModel::new(&kitti_camera(true), LensMode::Auto, false)?;
-    let boxes = bench_boxes(1024, 1242.0, 375.0);
-    let params = EncodingParams::default();
+/// A 190-degree equidistant fisheye on 1280 x 1024: 95 degrees off axis at the side edges.
+pub fn fisheye_190_camera() -> CameraInfo {
+    let f = 640.0 / 95f64.to_radians();
+    CameraInfo {
+        width: 1280,
+        height: 1024,
+        distortion_model: "equidistant".into(),
+        d: vec![0.01, -0.002, 0.0005, -0.0001],
+        k: [f, 0.0, 640.0, 0.0, f, 512.0, 0.0, 0.0, 1.0],
+        p: [f, 0.0, 640.0, 0.0, 0.0, f, 512.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        ..CameraInfo::default()
+    }
+}
 
-    // Frames of 30 boxes, as in the replay benchmark.
+/// Nanoseconds per ROI of sparse KPE (L = 4) in frames of 30 boxes.
+fn sparse_ns_per_roi(model: &CameraModel, boxes: &[PixelBox]) -> f64 {
+    let params = EncodingParams::default();
     let mut angles = vec![0.0f32; 10 * 30];
     let mut sparse = vec![0.0f32; params.sparse_len() * 30];
     let rois_per_s = best_rate(REPS, MIN_TIME, || {
         for frame in boxes.chunks_exact(30) {
-            let r = encode_sparse_batch(&pin, black_box(frame), &params, &mut angles, &mut sparse);
+            let r = encode_sparse_batch(model, black_box(frame), &params, &mut angles, &mut sparse);
             black_box((&r, &angles, &sparse));
         }
         (boxes.len() / 30 * 30) as u64
     });
+    1e9 / rois_per_s
+}
 
+/// ROIs per second of a whole `replay` (read, decode, encode, write the output file) of
+/// 3000 synthetic KITTI frames x 30 boxes, in a temporary folder; best of 3.
+fn replay_rois_per_s() -> anyhow::Result<f64> {
+    use crate::commands::replay::{ReplayOptions, replay_log};
+    use crate::config::{Parameters, RosArgs};
+    use crate::io::mcap::InputLog;
+    use crate::synth::{SynthCamera, SynthOptions};
+    let dir = std::env::temp_dir().join(format!("kpe_bench_replay_{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let input = dir.join("input.mcap");
+    let synth = SynthOptions {
+        camera: SynthCamera::Kitti,
+        frames: 3000,
+        boxes: 30,
+        seed: 3,
+        ..SynthOptions::default()
+    };
+    super::synth::write_synth(&synth, &input)?;
+    let params = Parameters::default();
+    let log = InputLog::open(&input, super::replay::limit_usize(params.max_message_bytes))?;
+    let opts = ReplayOptions {
+        rate: None,
+        delay: Duration::ZERO,
+        passthrough: true,
+        progress: false,
+        iceoryx2: false,
+        ros2: false,
+        publish_inputs: false,
+        output: Default::default(),
+    };
+    let mut best = 0.0f64;
+    for _ in 0..3 {
+        let start = Instant::now();
+        let s = replay_log(
+            &log,
+            Some(&dir.join("out.mcap")),
+            &params,
+            &RosArgs::default(),
+            &opts,
+        )
+        .map_err(|e| match e {
+            super::Failure::Usage(e) | super::Failure::Runtime(e) => e,
+        })?;
+        best = best.max(s.counters.rois_encoded as f64 / start.elapsed().as_secs_f64());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(best)
+}
+
+fn measure() -> anyhow::Result<Report> {
+    let pin = CameraModel::new(&kitti_camera(false), LensMode::Auto, false)?;
+    let dist = CameraModel::new(&kitti_camera(true), LensMode::Auto, false)?;
+    let fisheye = CameraModel::new(&fisheye_190_camera(), LensMode::Auto, false)?;
+    let boxes = bench_boxes(1024, 1242.0, 375.0);
     let frame = &boxes[..ROIS_PER_FRAME];
     let grids: Vec<GridReport> = [32, 64]
         .iter()
@@ -208,8 +280,11 @@ pub fn run(json: bool) -> CmdResult {
         .collect();
     let g32 = &grids[0];
     let (crops_bytes_per_s, crops_memcpy_bytes_per_s) = crops_rate()?;
-    let report = Report {
-        sparse_ns_per_roi: 1e9 / rois_per_s,
+    Ok(Report {
+        sparse_ns_per_roi: sparse_ns_per_roi(&pin, &boxes),
+        sparse_plumb_bob_ns_per_roi: sparse_ns_per_roi(&dist, &boxes),
+        sparse_fisheye_ns_per_roi: sparse_ns_per_roi(&fisheye, &bench_boxes(1020, 1280.0, 1024.0)),
+        replay_rois_per_s: replay_rois_per_s()?,
         dense_bytes_per_s: g32.dense_bytes_per_s,
         dense_plumb_bob_bytes_per_s: g32.dense_plumb_bob_bytes_per_s,
         memcpy_bytes_per_s: g32.memcpy_bytes_per_s,
@@ -218,17 +293,27 @@ pub fn run(json: bool) -> CmdResult {
         dense_grid: [32, 32],
         rois_per_frame: ROIS_PER_FRAME,
         frame_bytes: g32.frame_bytes,
-        grids,
         crops_bytes_per_s,
         crops_memcpy_bytes_per_s,
         crops_vs_memcpy: crops_bytes_per_s / crops_memcpy_bytes_per_s,
-    };
+        grids,
+    })
+}
+
+pub fn run(json: bool) -> CmdResult {
+    let report = measure()?;
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "sparse KPE (L=4, pinhole):   {:8.1} ns per ROI",
-            report.sparse_ns_per_roi
+            "sparse KPE (L=4), ns per ROI: pinhole {:.1}, plumb_bob {:.1}, 190-degree fisheye {:.1}",
+            report.sparse_ns_per_roi,
+            report.sparse_plumb_bob_ns_per_roi,
+            report.sparse_fisheye_ns_per_roi
+        );
+        println!(
+            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s",
+            report.replay_rois_per_s
         );
         for g in &report.grids {
             let gb = |x: f64| x / 1e9;
