@@ -4,7 +4,7 @@
 mod common;
 
 use kpe_node::config::Parameters;
-use kpe_node::encoding::{CropScratch, CropSource, DenseLayout, DenseShape};
+use kpe_node::encoding::{Border, CropScratch, CropSource, DenseLayout, DenseShape};
 use kpe_node::geometry::PixelBox;
 use kpe_node::msgs::sensor_msgs::Image;
 use kpe_node::pipeline::Pipeline;
@@ -143,6 +143,90 @@ fn samples_outside_the_image_clamp_to_the_border() {
             let v = pos(b.y_min, b.y_max, 5, i, true).clamp(0.0, f64::from(H - 1));
             assert!((f64::from(out[(i * 5 + j) as usize]) - affine(0, u, v, false)).abs() <= 0.51);
         }
+    }
+}
+
+/// Bilinear with a constant border in f64, written here: taps `floor(t)` and `floor(t) + 1`,
+/// each reading `pad` when outside the image (OpenCV's `BORDER_CONSTANT`).
+fn constant_border(img: &dyn Fn(i64, i64) -> f64, pad: f64, u: f64, v: f64) -> f64 {
+    let at = |x: i64, y: i64| {
+        if (0..i64::from(W)).contains(&x) && (0..i64::from(H)).contains(&y) {
+            img(x, y)
+        } else {
+            pad
+        }
+    };
+    let (x0, y0) = (u.floor(), v.floor());
+    let (fx, fy) = (u - x0, v - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let top = at(x0, y0) * (1.0 - fx) + at(x0 + 1, y0) * fx;
+    let bottom = at(x0, y0 + 1) * (1.0 - fx) + at(x0 + 1, y0 + 1) * fx;
+    top * (1.0 - fy) + bottom * fy
+}
+
+#[test]
+fn samples_outside_the_image_read_the_pad_value_with_a_constant_border() {
+    for (enc, ch, wide, pad) in [
+        ("mono8", 1, false, 77u16),
+        ("rgb8", 3, false, 300),
+        ("bgra8", 4, false, 0),
+        ("mono16", 1, true, 40_000),
+    ] {
+        let img = image(enc, ch, wide, false, 3);
+        let src = CropSource::new(&img).expect("croppable");
+        // Past every edge, by more than a pixel and by less.
+        let b = PixelBox::from_corners(-10.3, -0.6, 70.2, 48.4);
+        let shape = DenseShape {
+            height: 9,
+            width: 11,
+            align_corners: true,
+            layout: DenseLayout::Chw,
+        };
+        let mut out = vec![0u8; src.crop_len(&shape)];
+        let border = Border::Constant(pad);
+        src.crop_with_border(&b, &shape, border, &mut out, &mut CropScratch::default())
+            .expect("crop");
+        let padf = if wide {
+            f64::from(pad)
+        } else {
+            f64::from(pad.min(255))
+        };
+        let (mut inside, mut outside) = (0, 0);
+        for i in 0..9 {
+            for j in 0..11 {
+                let (u, v) = (
+                    pos(b.x_min, b.x_max, 11, j, true),
+                    pos(b.y_min, b.y_max, 9, i, true),
+                );
+                for c in 0..ch {
+                    let px = |x: i64, y: i64| affine(c, x as f64, y as f64, wide);
+                    let want = constant_border(&px, padf, u, v);
+                    let k = (i * 11 + j) as usize;
+                    let got = if wide {
+                        f64::from(u16::from_le_bytes([out[2 * k], out[2 * k + 1]]))
+                    } else {
+                        f64::from(out[k * ch + c])
+                    };
+                    assert!(
+                        (got - want).abs() <= 1.0,
+                        "{enc} ({u}, {v}) c{c}: {got} vs {want}"
+                    );
+                    if u < -1.0 || v < -1.0 || u > f64::from(W) || v > f64::from(H) {
+                        assert_eq!(
+                            got, padf,
+                            "{enc}: a sample a pixel or more outside is the pad"
+                        );
+                        outside += 1;
+                    } else {
+                        inside += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            outside > 0 && inside > 0,
+            "{enc}: {outside} outside, {inside} inside"
+        );
     }
 }
 

@@ -4,8 +4,8 @@
 
 use kpe_node::encoding::simd;
 use kpe_node::encoding::{
-    CropScratch, CropSource, DenseEncoder, DenseLayout, DenseShape, EncodingKind, EncodingParams,
-    SparsePoints, encode_sparse_batch,
+    Border, CropScratch, CropSource, DenseEncoder, DenseLayout, DenseShape, EncodingKind,
+    EncodingParams, SparsePoints, encode_sparse_batch,
 };
 use kpe_node::geometry::{CameraModel, LensMode, PixelBox};
 use kpe_node::msgs::sensor_msgs::{CameraInfo, Image};
@@ -212,18 +212,21 @@ fn crop_parity(compared: &mut usize) {
                     align_corners: align,
                     layout: DenseLayout::Chw,
                 };
-                let (x, y) = both(|| {
-                    let mut out = vec![0u8; src.crop_len(&shape)];
-                    src.crop(&b, &shape, &mut out, &mut CropScratch::default())
-                        .expect("crop");
-                    out
-                });
-                assert_eq!(x.len(), h as usize * w as usize * ch * bpc);
-                assert!(
-                    x == y,
-                    "{enc} {h}x{w} crop at {b:?}: AVX2 and portable differ"
-                );
-                *compared += x.len();
+                for border in [Border::Replicate, Border::Constant(113)] {
+                    let (x, y) = both(|| {
+                        let mut out = vec![0u8; src.crop_len(&shape)];
+                        let mut scratch = CropScratch::default();
+                        src.crop_with_border(&b, &shape, border, &mut out, &mut scratch)
+                            .expect("crop");
+                        out
+                    });
+                    assert_eq!(x.len(), h as usize * w as usize * ch * bpc);
+                    assert!(
+                        x == y,
+                        "{enc} {h}x{w} {border:?} crop at {b:?}: AVX2 and portable differ"
+                    );
+                    *compared += x.len();
+                }
             }
         }
     }

@@ -26,11 +26,18 @@ kpe_encoder:
     lens: auto
     # bool. The image is rectified: use P instead of K and D.
     image_is_rectified: false
-    # bool. Clip boxes to the image (flagged in the output) instead of encoding outside it.
+    # bool. Alias of roi.outside: true is clip, false is keep.
     clip_boxes: true
     camconv:
       # > 0. Cam-Conv's normalisation of centred pixel coordinates.
       scale: 320.0
+    roi:
+      # stretch | square | grid. The region's shape: the box (stretch), a square of its longer side, or the grid's aspect.
+      aspect: stretch
+      # 0.05..20. Both sides of the region multiplied by this, about the box's centre.
+      scale: 1.0
+      # clip | keep | paper. A region past the image: clip it, keep it (crop padded), or paper (crop padded, encodings clipped).
+      outside: clip
     crops:
       # bool. start-up. Crop and resize each box from the image; the dense grid is then the crop's pixel grid.
       enabled: false
@@ -38,6 +45,8 @@ kpe_encoder:
       height: 224
       # 1..4096. Crop columns.
       width: 224
+      # 0..65535. Every channel of crop samples outside the image (keep and paper); 8-bit crops saturate at 255.
+      pad_value: 0
     # latest | exact. start-up. latest (camera info is often latched) or exact (the detections' own stamp).
     camera_info_policy: latest
     # file:// URL or empty. start-up. Calibration YAML used until a CameraInfo arrives.

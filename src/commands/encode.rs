@@ -27,6 +27,8 @@ struct RoiOut {
     #[serde(rename = "box")]
     bbox: [f64; 4],
     clipped: bool,
+    /// The region reaches past the image (`roi.outside: keep | paper`).
+    beyond_image: bool,
     angles: Vec<f32>,
     sparse: Vec<f32>,
     dense: Vec<f32>,
@@ -71,9 +73,12 @@ pub fn run(camera_info: &Path, boxes: &[PixelBox], params: &Parameters) -> CmdRe
     }
     let mut dense_enc = DenseEncoder::new();
     let mut rois = Vec::with_capacity(boxes.len());
+    let region = params.pipeline_config().region;
+    let grid = (ep.dense.width, ep.dense.height);
     for (i, b) in boxes.iter().enumerate() {
-        let b = match b.validated(model.width(), model.height(), params.clip_boxes) {
-            Ok(b) => b,
+        let r = region.region(b, grid, (model.width(), model.height()));
+        let (b, beyond_image) = match r {
+            Ok(r) => (r.encoded, r.beyond_image),
             Err(e) => {
                 eprintln!("kpe_node: box {i} dropped: {e}");
                 continue;
@@ -102,6 +107,7 @@ pub fn run(camera_info: &Path, boxes: &[PixelBox], params: &Parameters) -> CmdRe
         rois.push(RoiOut {
             bbox: [b.x_min, b.y_min, b.x_max, b.y_max],
             clipped: b.clipped,
+            beyond_image,
             angles,
             sparse,
             dense,

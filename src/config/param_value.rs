@@ -5,7 +5,7 @@
 use serde_yaml::Value;
 
 use super::parameters::{ParamError, QosInput};
-use crate::encoding::{DenseLayout, EncodingKind, SparsePoints};
+use crate::encoding::{Aspect, DenseLayout, EncodingKind, Outside, SparsePoints};
 use crate::geometry::LensMode;
 use crate::pipeline::{CameraInfoPolicy, Mode};
 
@@ -22,6 +22,7 @@ pub enum Kind {
     Float {
         min: f64,
         inclusive: bool,
+        max: f64,
     },
     /// One of the names of the field's type ([`Choice::OPTIONS`]).
     Choice,
@@ -45,7 +46,8 @@ impl Kind {
         match *self {
             Kind::Bool => "bool".into(),
             Kind::Int { min, max } => format!("{min}..{max}"),
-            Kind::Float { min, inclusive } => {
+            Kind::Float { min, max, .. } if max.is_finite() => format!("{min}..{max}"),
+            Kind::Float { min, inclusive, .. } => {
                 format!("{} {min}", if inclusive { ">=" } else { ">" })
             }
             Kind::Choice => choices.join(" \\| "),
@@ -140,13 +142,21 @@ impl ParamValue for f64 {
         Value::Number((*self).into())
     }
     fn set_yaml(&mut self, name: &str, kind: &Kind, v: &Value) -> Result<(), ParamError> {
-        let Kind::Float { min, inclusive } = *kind else {
+        let Kind::Float {
+            min,
+            inclusive,
+            max,
+        } = *kind
+        else {
             return Err(wrong_kind(name));
         };
         let x = v
             .as_f64()
             .filter(|x| x.is_finite())
             .ok_or_else(|| err(name, format!("must be a finite number, got {}", shown(v))))?;
+        if x > max {
+            return Err(err(name, format!("must be in {min}..={max}, got {x}")));
+        }
         let ok = if inclusive { x >= min } else { x > min };
         if !ok {
             let op = if inclusive { ">=" } else { ">" };
@@ -278,5 +288,21 @@ impl Choice for QosInput {
     const OPTIONS: &'static [(&'static str, Self)] = &[
         ("sensor_data", QosInput::SensorData),
         ("reliable", QosInput::Reliable),
+    ];
+}
+
+impl Choice for Aspect {
+    const OPTIONS: &'static [(&'static str, Self)] = &[
+        ("stretch", Aspect::Stretch),
+        ("square", Aspect::Square),
+        ("grid", Aspect::Grid),
+    ];
+}
+
+impl Choice for Outside {
+    const OPTIONS: &'static [(&'static str, Self)] = &[
+        ("clip", Outside::Clip),
+        ("keep", Outside::Keep),
+        ("paper", Outside::Paper),
     ];
 }

@@ -6,6 +6,7 @@
 
 use super::param_value::{Kind, ParamValue, TextRule};
 use super::parameters::Parameters;
+use crate::encoding::Outside;
 
 /// One row of the table.
 pub struct ParamSpec {
@@ -16,6 +17,8 @@ pub struct ParamSpec {
     pub startup_only: bool,
     pub field: fn(&Parameters) -> &dyn ParamValue,
     pub field_mut: fn(&mut Parameters) -> &mut dyn ParamValue,
+    /// Runs after a set: keeps an alias and the parameter it stands for in step.
+    pub then: Option<fn(&mut Parameters)>,
 }
 
 impl std::fmt::Debug for ParamSpec {
@@ -36,6 +39,12 @@ impl ParamSpec {
 
 macro_rules! row {
     ($name:literal, $($field:ident).+, $kind:expr, $startup:expr, $doc:literal) => {
+        row!(@ $name, $($field).+, $kind, $startup, $doc, None)
+    };
+    ($name:literal, $($field:ident).+, $kind:expr, $startup:expr, $doc:literal, then $then:expr) => {
+        row!(@ $name, $($field).+, $kind, $startup, $doc, Some($then as fn(&mut Parameters)))
+    };
+    (@ $name:literal, $($field:ident).+, $kind:expr, $startup:expr, $doc:literal, $then:expr) => {
         ParamSpec {
             name: $name,
             doc: $doc,
@@ -43,6 +52,7 @@ macro_rules! row {
             startup_only: $startup,
             field: |p| &p.$($field).+ as &dyn ParamValue,
             field_mut: |p| &mut p.$($field).+ as &mut dyn ParamValue,
+            then: $then,
         }
     };
 }
@@ -55,10 +65,12 @@ const fn int(min: u64, max: u64) -> Kind {
 const POSITIVE: Kind = Kind::Float {
     min: 0.0,
     inclusive: false,
+    max: f64::INFINITY,
 };
 const NON_NEGATIVE: Kind = Kind::Float {
     min: 0.0,
     inclusive: true,
+    max: f64::INFINITY,
 };
 const TOPIC: Kind = Kind::Text(TextRule::Topic);
 
@@ -139,7 +151,12 @@ pub static PARAMETERS: &[ParamSpec] = &[
         clip_boxes,
         Kind::Bool,
         RUNTIME,
-        "Clip boxes to the image (flagged in the output) instead of encoding outside it."
+        "Alias of roi.outside: true is clip, false is keep.",
+        then | p | p.roi_outside = if p.clip_boxes {
+            Outside::Clip
+        } else {
+            Outside::Keep
+        }
     ),
     row!(
         "camconv.scale",
@@ -147,6 +164,32 @@ pub static PARAMETERS: &[ParamSpec] = &[
         POSITIVE,
         RUNTIME,
         "Cam-Conv's normalisation of centred pixel coordinates."
+    ),
+    row!(
+        "roi.aspect",
+        roi_aspect,
+        Kind::Choice,
+        RUNTIME,
+        "The region's shape: the box (stretch), a square of its longer side, or the grid's aspect."
+    ),
+    row!(
+        "roi.scale",
+        roi_scale,
+        Kind::Float {
+            min: 0.05,
+            inclusive: true,
+            max: 20.0
+        },
+        RUNTIME,
+        "Both sides of the region multiplied by this, about the box's centre."
+    ),
+    row!(
+        "roi.outside",
+        roi_outside,
+        Kind::Choice,
+        RUNTIME,
+        "A region past the image: clip it, keep it (crop padded), or paper (crop padded, encodings clipped).",
+        then | p | p.clip_boxes = p.roi_outside == Outside::Clip
     ),
     row!(
         "crops.enabled",
@@ -168,6 +211,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
         int(1, 4096),
         RUNTIME,
         "Crop columns."
+    ),
+    row!(
+        "crops.pad_value",
+        crops_pad_value,
+        int(0, 65535),
+        RUNTIME,
+        "Every channel of crop samples outside the image (keep and paper); 8-bit crops saturate at 255."
     ),
     row!(
         "camera_info_policy",

@@ -5,7 +5,7 @@ use thiserror::Error;
 
 use super::param_value::err;
 use super::parameter_table::spec;
-use crate::encoding::{DenseShape, EncodingKind, EncodingParams};
+use crate::encoding::{Aspect, DenseShape, EncodingKind, EncodingParams, Outside, RegionPolicy};
 use crate::geometry::LensMode;
 use crate::pipeline::{CameraInfoPolicy, Mode, PipelineConfig};
 
@@ -31,7 +31,12 @@ pub struct Parameters {
     pub encoding: EncodingParams,
     pub lens: LensMode,
     pub image_is_rectified: bool,
+    /// Alias of `roi_outside` (true: clip, false: keep), kept in step by the table.
     pub clip_boxes: bool,
+    pub roi_aspect: Aspect,
+    pub roi_scale: f64,
+    pub roi_outside: Outside,
+    pub crops_pad_value: u32,
     pub crops_enabled: bool,
     pub crops_height: u32,
     pub crops_width: u32,
@@ -64,6 +69,10 @@ impl Default for Parameters {
             lens: LensMode::Auto,
             image_is_rectified: false,
             clip_boxes: true,
+            roi_aspect: Aspect::Stretch,
+            roi_scale: 1.0,
+            roi_outside: Outside::Clip,
+            crops_pad_value: 0,
             crops_enabled: false,
             crops_height: 224,
             crops_width: 224,
@@ -96,7 +105,11 @@ impl Parameters {
     /// Sets one parameter from a YAML value (what `-p name:=value` and parameter files give).
     pub fn set(&mut self, name: &str, v: &Value) -> Result<(), ParamError> {
         let spec = spec(name).ok_or_else(|| err(name, NO_SUCH_PARAMETER))?;
-        (spec.field_mut)(self).set_yaml(name, &spec.kind, v)
+        (spec.field_mut)(self).set_yaml(name, &spec.kind, v)?;
+        if let Some(then) = spec.then {
+            then(self);
+        }
+        Ok(())
     }
 
     /// Sets a parameter from the text of `-p name:=value`, read as YAML like ROS 2 does.
@@ -138,7 +151,12 @@ impl Parameters {
             encoding: self.encoding_params(),
             lens: self.lens,
             image_is_rectified: self.image_is_rectified,
-            clip_boxes: self.clip_boxes,
+            region: RegionPolicy {
+                aspect: self.roi_aspect,
+                scale: self.roi_scale,
+                outside: self.roi_outside,
+            },
+            pad_value: self.crops_pad_value.min(u32::from(u16::MAX)) as u16,
             crops: self.crops_enabled.then(|| self.dense_shape()),
             camera_info_policy: self.camera_info_policy,
             sync_slop_ms: self.sync_slop_ms,

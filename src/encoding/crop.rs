@@ -84,6 +84,17 @@ impl PixelFormat {
     }
 }
 
+/// What a crop reads where a tap falls outside the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Border {
+    /// The nearest border pixel (OpenCV's `BORDER_REPLICATE`; `roi.outside: clip`).
+    #[default]
+    Replicate,
+    /// This value in every channel (OpenCV's `BORDER_CONSTANT`; `keep` and `paper`),
+    /// saturated to 255 for 8-bit formats.
+    Constant(u16),
+}
+
 /// A validated view of an image for cropping.
 #[derive(Debug, Clone, Copy)]
 pub struct CropSource<'a> {
@@ -150,12 +161,24 @@ impl<'a> CropSource<'a> {
         out: &mut [u8],
         scratch: &mut CropScratch,
     ) -> Result<(), CropError> {
+        self.crop_with_border(b, shape, Border::Replicate, out, scratch)
+    }
+
+    /// As [`Self::crop`], with `border` deciding what taps outside the image read.
+    pub fn crop_with_border(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        border: Border,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) -> Result<(), CropError> {
         #[cfg(target_arch = "x86_64")]
         if super::simd::avx2() {
             // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
-            return unsafe { self.crop_avx2(b, shape, out, scratch) };
+            return unsafe { self.crop_avx2(b, shape, border, out, scratch) };
         }
-        self.crop_impl(b, shape, out, scratch)
+        self.crop_impl(b, shape, border, out, scratch)
     }
 
     /// The same code compiled for AVX2 (bit-identical: no fused multiply-adds).
@@ -165,10 +188,20 @@ impl<'a> CropSource<'a> {
         &self,
         b: &PixelBox,
         shape: &DenseShape,
+        border: Border,
         out: &mut [u8],
         scratch: &mut CropScratch,
     ) -> Result<(), CropError> {
-        self.crop_impl(b, shape, out, scratch)
+        self.crop_impl(b, shape, border, out, scratch)
+    }
+
+    /// The pad value as the row buffer holds it.
+    fn pad(&self, border: Border) -> Option<f32> {
+        match border {
+            Border::Replicate => None,
+            Border::Constant(v) if self.format == PixelFormat::Mono16 => Some(f32::from(v)),
+            Border::Constant(v) => Some(f32::from(v.min(255))),
+        }
     }
 
     #[inline(always)]
@@ -176,6 +209,7 @@ impl<'a> CropSource<'a> {
         &self,
         b: &PixelBox,
         shape: &DenseShape,
+        border: Border,
         out: &mut [u8],
         scratch: &mut CropScratch,
     ) -> Result<(), CropError> {
@@ -188,7 +222,8 @@ impl<'a> CropSource<'a> {
             .into());
         }
         let CropScratch { taps, row, gather } = scratch;
-        let (lo, hi) = self.column_taps(b, shape, taps);
+        let pad = self.pad(border);
+        let (lo, hi) = self.column_taps(b, shape, pad.is_some(), taps);
         let bpp = self.format.bytes_per_pixel();
         let span = (hi - lo + 1) * self.format.channels();
         // Four spare floats: the vector blend reads four channels from any tap.
@@ -204,6 +239,13 @@ impl<'a> CropSource<'a> {
                 i as u32,
                 shape.align_corners,
             );
+            if let Some(pad) = pad {
+                self.vertical_pass_padded(Tap::padded(y, self.height), (lo, hi), pad, row);
+                if !(gathered && gather.blend(row, out_row)) {
+                    self.horizontal_pass(row, taps, out_row);
+                }
+                continue;
+            }
             let t = Tap::new(y, hm);
             let bytes = lo * bpp..(hi + 1) * bpp;
             let (Some(r0), Some(r1)) = (
@@ -224,16 +266,25 @@ impl<'a> CropSource<'a> {
     }
 
     /// The horizontal taps of the crop's columns, relative to the source span they read
-    /// (in channel units); returns the span's first and last source column.
+    /// (in channel units); returns the span's first and last source column (`padded`: in
+    /// the padded coordinates of [`Tap::padded`]).
     #[inline(always)]
-    fn column_taps(&self, b: &PixelBox, shape: &DenseShape, taps: &mut Vec<Tap>) -> (usize, usize) {
+    fn column_taps(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        padded: bool,
+        taps: &mut Vec<Tap>,
+    ) -> (usize, usize) {
         taps.clear();
         let wm = (self.width - 1) as f64;
         taps.extend((0..shape.width).map(|j| {
-            Tap::new(
-                sample(b.x_min, b.x_max, shape.width, j, shape.align_corners),
-                wm,
-            )
+            let x = sample(b.x_min, b.x_max, shape.width, j, shape.align_corners);
+            if padded {
+                Tap::padded(x, self.width)
+            } else {
+                Tap::new(x, wm)
+            }
         }));
         let lo = taps.iter().map(|t| t.i0).min().unwrap_or(0);
         let hi = taps.iter().map(|t| t.i1).max().unwrap_or(0);
@@ -269,6 +320,66 @@ impl<'a> CropSource<'a> {
             for ((d, a), b) in row.iter_mut().zip(r0).zip(r1) {
                 let (a, b) = (f32::from(*a), f32::from(*b));
                 *d = a + w * (b - a);
+            }
+        }
+    }
+
+    /// The vertical pass with a constant border: padded columns `lo..=hi` (0 and
+    /// `width + 1` are outside the image) of padded rows `t.i0`, `t.i1` (0 and `height + 1`
+    /// are outside), pad wherever a tap is outside.
+    #[inline(always)]
+    fn vertical_pass_padded(&self, t: Tap, (lo, hi): (usize, usize), pad: f32, row: &mut [f32]) {
+        let ch = self.format.channels();
+        let bpp = self.format.bytes_per_pixel();
+        let (c0, c1) = (lo.max(1), hi.min(self.width));
+        for e in (lo..=hi).filter(|e| *e < c0 || *e > c1) {
+            if let Some(px) = row.get_mut((e - lo) * ch..(e - lo + 1) * ch) {
+                px.fill(pad);
+            }
+        }
+        if c0 > c1 {
+            return;
+        }
+        let bytes = (c0 - 1) * bpp..c1 * bpp;
+        let source = |r: usize| match r {
+            0 => None,
+            r if r > self.height => None,
+            r => self
+                .data
+                .get((r - 1) * self.step..)
+                .and_then(|s| s.get(bytes.clone())),
+        };
+        let Some(dst) = row.get_mut((c0 - lo) * ch..(c1 - lo + 1) * ch) else {
+            return;
+        };
+        match (source(t.i0), source(t.i1)) {
+            (Some(a), Some(b)) => self.vertical_pass(a, b, t.w, dst),
+            (Some(a), None) => self.blend_with_pad(a, pad, t.w, false, dst),
+            (None, Some(b)) => self.blend_with_pad(b, pad, t.w, true, dst),
+            (None, None) => dst.fill(pad),
+        }
+    }
+
+    /// One source row blended with a row of padding: `a + w (b - a)` with the pad as `b`
+    /// (or, with `pad_first`, as `a`), the same arithmetic as the two-row pass.
+    fn blend_with_pad(&self, src: &[u8], pad: f32, w: f32, pad_first: bool, dst: &mut [f32]) {
+        let be = self.big_endian;
+        let blend = |d: &mut f32, v: f32| {
+            let (a, b) = if pad_first { (pad, v) } else { (v, pad) };
+            *d = a + w * (b - a);
+        };
+        if self.format == PixelFormat::Mono16 {
+            for (d, p) in dst.iter_mut().zip(src.chunks_exact(2)) {
+                let v = if be {
+                    u16::from_be_bytes([p[0], p[1]])
+                } else {
+                    u16::from_le_bytes([p[0], p[1]])
+                };
+                blend(d, f32::from(v));
+            }
+        } else {
+            for (d, v) in dst.iter_mut().zip(src) {
+                blend(d, f32::from(*v));
             }
         }
     }
@@ -406,6 +517,25 @@ struct Tap {
 }
 
 impl Tap {
+    /// A tap with a constant border, in padded coordinates: pixel `k` is index `k + 1`, and
+    /// indices 0 and `n + 1` are the padding on either side (a coordinate more than a pixel
+    /// outside reads padding only).
+    fn padded(t: f64, n: usize) -> Self {
+        let last = n as f64 + 1.0;
+        let e = if t.is_nan() {
+            0.0
+        } else {
+            (t + 1.0).clamp(0.0, last)
+        };
+        let i0 = e.floor();
+        let i1 = (i0 + 1.0).min(last);
+        Self {
+            i0: i0 as usize,
+            i1: i1 as usize,
+            w: (e - i0) as f32,
+        }
+    }
+
     fn new(t: f64, max: f64) -> Self {
         let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, max) };
         let i0 = t.floor();

@@ -8,16 +8,18 @@ mod crop;
 mod dense;
 mod fast_atan;
 mod params;
+mod region;
 pub mod simd;
 mod sinusoids;
 mod sparse;
 
-pub use crop::{CropError, CropScratch, CropSource, PixelFormat};
+pub use crop::{Border, CropError, CropScratch, CropSource, PixelFormat};
 pub use dense::{DenseEncoder, sample as grid_sample};
 pub use fast_atan::atan2 as fast_atan2;
 pub use params::{
     DenseLayout, DenseShape, EncodingKind, EncodingParams, ParamsError, SparsePoints,
 };
+pub use region::{Aspect, Outside, Region, RegionPolicy};
 pub use sinusoids::{SinCos, ladder};
 pub use sparse::{encode_sparse, encode_sparse_batch};
 

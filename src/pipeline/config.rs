@@ -1,7 +1,7 @@
 //! `PipelineConfig`: the few settings the pipeline reads, apart from the node's parameter
 //! table, so the core does not depend on how a front end is configured.
 
-use crate::encoding::{DenseShape, EncodingParams};
+use crate::encoding::{DenseShape, EncodingParams, RegionPolicy};
 use crate::geometry::LensMode;
 
 /// What each box is encoded into.
@@ -40,7 +40,10 @@ pub struct PipelineConfig {
     pub encoding: EncodingParams,
     pub lens: LensMode,
     pub image_is_rectified: bool,
-    pub clip_boxes: bool,
+    /// From the detector's box to the region encoded and cropped.
+    pub region: RegionPolicy,
+    /// Crop samples outside the image, with `keep` and `paper`.
+    pub pad_value: u16,
     /// Crops of this grid (the dense grid), or none.
     pub crops: Option<DenseShape>,
     pub camera_info_policy: CameraInfoPolicy,
@@ -59,7 +62,8 @@ impl Default for PipelineConfig {
             encoding: EncodingParams::default(),
             lens: LensMode::Auto,
             image_is_rectified: false,
-            clip_boxes: true,
+            region: RegionPolicy::default(),
+            pad_value: 0,
             crops: None,
             camera_info_policy: CameraInfoPolicy::Latest,
             sync_slop_ms: 0.0,

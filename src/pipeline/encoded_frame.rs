@@ -18,6 +18,8 @@ pub struct RoiRecord {
     pub x_max: f64,
     pub y_max: f64,
     pub clipped: bool,
+    /// The crop reaches past the image (shared-memory ROI flag bit 1).
+    pub beyond_image: bool,
 }
 
 /// A frame's output. Blocks hold `num_rois` entries each; buffers keep their capacity from
@@ -127,7 +129,7 @@ impl OwnedBlocks {
 impl EncodedFrame {
     /// Appends the record of an accepted box (its id, or its index as text when empty),
     /// reusing the record's buffers from earlier frames.
-    pub(crate) fn push_record(&mut self, index: usize, id: &str, b: &PixelBox) {
+    pub(crate) fn push_record(&mut self, index: usize, id: &str, b: &PixelBox, beyond: bool) {
         if self.records.len() <= self.num_rois {
             self.records.push(RoiRecord::default());
         }
@@ -144,6 +146,7 @@ impl EncodedFrame {
         r.index = index as u32;
         (r.x_min, r.y_min, r.x_max, r.y_max, r.clipped) =
             (b.x_min, b.y_min, b.x_max, b.y_max, b.clipped);
+        r.beyond_image = beyond;
         self.num_rois += 1;
     }
 

@@ -8,7 +8,9 @@ use super::config::PipelineConfig;
 use super::counters::Counters;
 use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
 use super::problem::{Input, Problem};
-use crate::encoding::{CropScratch, CropSource, DenseEncoder, EncodingParams, encode_sparse_batch};
+use crate::encoding::{
+    Border, CropScratch, CropSource, DenseEncoder, EncodingParams, Outside, encode_sparse_batch,
+};
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
@@ -80,7 +82,10 @@ pub struct Pipeline {
     cache: CameraModelCache,
     dense: DenseEncoder,
     crop_scratch: CropScratch,
+    /// The regions the encodings describe, one per ROI.
     boxes: Vec<PixelBox>,
+    /// The regions the crops show (with `roi.outside: keep | paper`, past the image too).
+    crop_boxes: Vec<PixelBox>,
     frame: EncodedFrame,
     prepared: Option<Prepared>,
     counters: Counters,
@@ -103,6 +108,7 @@ impl Pipeline {
             dense: DenseEncoder::new(),
             crop_scratch: CropScratch::default(),
             boxes: Vec::new(),
+            crop_boxes: Vec::new(),
             frame: EncodedFrame::default(),
             prepared: None,
             counters: Counters::default(),
@@ -351,8 +357,13 @@ impl Pipeline {
             return;
         };
         let shape = self.enc.dense;
-        for (b, chunk) in self.boxes.iter().zip(out.chunks_exact_mut(n)) {
-            if let Err(e) = src.crop(b, &shape, chunk, &mut self.crop_scratch) {
+        let border = match self.config.region.outside {
+            Outside::Clip => Border::Replicate,
+            Outside::Keep | Outside::Paper => Border::Constant(self.config.pad_value),
+        };
+        for (b, chunk) in self.crop_boxes.iter().zip(out.chunks_exact_mut(n)) {
+            let cropped = src.crop_with_border(b, &shape, border, chunk, &mut self.crop_scratch);
+            if let Err(e) = cropped {
                 // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
                 chunk.fill(0);
                 self.counters.crops_failed += 1;
@@ -426,7 +437,10 @@ impl Pipeline {
     fn collect_boxes(&mut self, detections: &Detection2DArray, model: &CameraModel) {
         let per_roi_bytes = self.per_roi_bytes();
         let p = &self.config;
+        let grid = (p.encoding.dense.width, p.encoding.dense.height);
+        let image = (model.width(), model.height());
         self.boxes.clear();
+        self.crop_boxes.clear();
         self.frame.num_rois = 0;
         for (index, d) in detections.detections.iter().enumerate() {
             let b = &d.bbox;
@@ -437,15 +451,17 @@ impl Pipeline {
                 b.size_y,
                 b.center.theta,
             );
-            match pb.validated(model.width(), model.height(), p.clip_boxes) {
-                Ok(valid) => {
+            match p.region.region(&pb, grid, image) {
+                Ok(region) => {
                     let bytes = (self.boxes.len() as u64 + 1) * per_roi_bytes;
                     if self.boxes.len() >= p.max_rois as usize || bytes > p.max_frame_bytes {
                         self.counters.boxes_over_limit += 1;
                         continue;
                     }
-                    self.frame.push_record(index, &d.id, &valid);
-                    self.boxes.push(valid);
+                    self.frame
+                        .push_record(index, &d.id, &region.encoded, region.beyond_image);
+                    self.boxes.push(region.encoded);
+                    self.crop_boxes.push(region.cropped);
                 }
                 Err(BoxError::NonFinite) => self.counters.boxes_invalid_nonfinite += 1,
                 Err(BoxError::Empty) => self.counters.boxes_invalid_empty += 1,

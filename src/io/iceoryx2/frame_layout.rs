@@ -18,6 +18,8 @@ pub const BLOCK_ALIGN: usize = 64;
 pub const FLAG_DENSE_HWC: u32 = 1;
 /// ROI record `flags` bit 0: the box was clipped to the image.
 pub const ROI_CLIPPED: u32 = 1;
+/// ROI record flag: the crop reaches past the image (`roi.outside: keep | paper`).
+pub const ROI_BEYOND_IMAGE: u32 = 2;
 
 /// The iceoryx2 user header of every frame (SPEC §6).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
@@ -397,7 +399,8 @@ pub fn write_records(frame: &EncodedFrame, out: &mut [KpeRoiRecord]) {
             y_min: r.y_min,
             x_max: r.x_max,
             y_max: r.y_max,
-            flags: if r.clipped { ROI_CLIPPED } else { 0 },
+            flags: if r.clipped { ROI_CLIPPED } else { 0 }
+                | if r.beyond_image { ROI_BEYOND_IMAGE } else { 0 },
             index: r.index,
         };
     }
@@ -406,6 +409,27 @@ pub fn write_records(frame: &EncodedFrame, out: &mut [KpeRoiRecord]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn roi_flags_say_clipped_and_beyond_the_image() {
+        let mut frame = EncodedFrame::default();
+        let b = |x0, x1, clipped| crate::geometry::PixelBox {
+            x_min: x0,
+            y_min: 0.0,
+            x_max: x1,
+            y_max: 5.0,
+            clipped,
+        };
+        frame.push_record(0, "a", &b(0.0, 9.0, false), false);
+        frame.push_record(1, "", &b(0.0, 9.0, true), true);
+        frame.push_record(2, "c", &b(-4.0, 9.0, false), true);
+        let mut out = [KpeRoiRecord::default(); 3];
+        write_records(&frame, &mut out);
+        let flags: Vec<u32> = out.iter().map(|r| r.flags).collect();
+        assert_eq!(flags, [0, ROI_CLIPPED | ROI_BEYOND_IMAGE, ROI_BEYOND_IMAGE]);
+        assert_eq!(out[2].x_min, -4.0);
+        assert_eq!((out[1].index, frame.rois()[1].id.as_str()), (1, "1"));
+    }
 
     #[test]
     fn received_headers_are_checked_against_the_payload() {
