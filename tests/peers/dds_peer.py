@@ -284,6 +284,7 @@ def listen(n_enc, n_det, timeout, frames=None):
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     det_r = p.reader("rt/detections", T.Detection2DArray)
     info_r = p.reader("rt/camera/camera_info", T.CameraInfo)
+    print("listening", flush=True)  # the scripts start the publishers after this line
     enc, det, info = [], [], []
     end = time.monotonic() + timeout
     while (len(enc) < n_enc or len(det) < n_det) and time.monotonic() < end:

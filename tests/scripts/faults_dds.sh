@@ -9,6 +9,7 @@ log=$(mktemp -d)
 node=$!
 timeout 120 "$PY" "$peers/dds_peer.py" listen 80 80 90 --frames 80 >"$log/listen.out" &
 listen=$!
+for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
 sleep 1
 timeout 60 "$PY" "$peers/dds_peer.py" publish 40 40 && echo "first peer left"
 sleep 2

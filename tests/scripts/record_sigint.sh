@@ -13,6 +13,7 @@ node=$!
 # An independent count of what the node publishes: frames 0..k-1, once each, checked in f64.
 timeout 120 "$PY" "$peers/dds_peer.py" listen 150 150 15 --frames -1 >"$log/listen.out" &
 listen=$!
+for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
 sleep 1
 timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
 peer=$!

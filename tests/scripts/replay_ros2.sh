@@ -8,11 +8,15 @@ svc="kpe_test/replay_ros2/$$"
 "$KPE" synth --out "$DIR/in.mcap" --frames 30 >/dev/null || exit 1
 timeout 90 "$PY" "$peers/dds_peer.py" listen 30 30 60 >"$DIR/peer.out" &
 peer=$!
+# Publishers start once the listener's readers exist (Python starts slowly under load).
+for _ in $(seq 1 300); do grep -q listening "$DIR/peer.out" 2>/dev/null && break; sleep 0.1; done
 timeout 120 "$PY" "$peers/check_shm.py" "$DIR/in.mcap" "$svc" 4 2 2 30 >"$DIR/shm.out" &
 shm=$!
 # The shared-memory subscriber says "ready" once it holds the service.
 for _ in $(seq 1 300); do grep -q ready "$DIR/shm.out" 2>/dev/null && break; sleep 0.1; done
-"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 2 \
+# --delay 4: with 2 s, the first camera info missed the listener in about half the runs
+# (discovery between the replay's new participant and Cyclone took longer; see issue 18).
+"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 4 \
   --ros-args -p iceoryx2.service:="$svc" -p iceoryx2.buffer_size:=64 \
   -p mode:=both -p dense.height:=2 -p dense.width:=2
 rrc=$?
