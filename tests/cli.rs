@@ -183,3 +183,17 @@ fn params_file_applies_outside_ros_args() {
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(v["rois"][0]["sparse"].as_array().expect("sparse").len(), 8);
 }
+
+#[test]
+fn cargo_run_means_kpe_node() {
+    // With two binaries (kpe_node and the developers' kpe_bench), `cargo run --release --
+    // demo`, the README's first command, needs `default-run` to know which one it means.
+    let manifest = std::fs::read_to_string(format!("{}/Cargo.toml", env!("CARGO_MANIFEST_DIR")))
+        .expect("Cargo.toml");
+    assert!(
+        manifest
+            .lines()
+            .any(|l| l.trim() == "default-run = \"kpe_node\""),
+        "Cargo.toml lacks default-run = \"kpe_node\""
+    );
+}
