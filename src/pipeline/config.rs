@@ -55,26 +55,6 @@ pub struct PipelineConfig {
     pub max_message_bytes: u64,
 }
 
-impl Default for PipelineConfig {
-    fn default() -> Self {
-        Self {
-            mode: Mode::Sparse,
-            encoding: EncodingParams::default(),
-            lens: LensMode::Auto,
-            image_is_rectified: false,
-            region: RegionPolicy::default(),
-            pad_value: 0,
-            crops: None,
-            camera_info_policy: CameraInfoPolicy::Latest,
-            sync_slop_ms: 0.0,
-            sync_queue_size: 10,
-            max_rois: 4096,
-            max_frame_bytes: 256 << 20,
-            max_message_bytes: 256 << 20,
-        }
-    }
-}
-
 impl PipelineConfig {
     pub fn crops_enabled(&self) -> bool {
         self.crops.is_some()
