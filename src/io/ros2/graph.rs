@@ -146,6 +146,18 @@ impl RosGraph {
         NODE_NAME
     }
 
+    /// The DDS topic of ROS topic `topic` (already remapped) and type `ty`.
+    fn topic(
+        &self,
+        topic: &str,
+        ty: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic, GraphError> {
+        self.node
+            .create_topic(&topic_name(topic)?, type_name(ty)?, qos)
+            .map_err(creating(format!("topic {topic}")))
+    }
+
     /// A subscription to `topic` (a ROS name, already remapped) of type `ty`.
     pub fn subscription<M: 'static>(
         &mut self,
@@ -153,10 +165,7 @@ impl RosGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Subscription<M>, GraphError> {
-        let t = self
-            .node
-            .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
-            .map_err(creating(format!("topic {topic}")))?;
+        let t = self.topic(topic, ty, &qos)?;
         self.node
             .create_subscription(&t, Some(qos))
             .map_err(creating(format!("subscription to {topic}")))
@@ -169,10 +178,7 @@ impl RosGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Publisher<M>, GraphError> {
-        let t = self
-            .node
-            .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
-            .map_err(creating(format!("topic {topic}")))?;
+        let t = self.topic(topic, ty, &qos)?;
         self.node
             .create_publisher(&t, Some(qos))
             .map_err(creating(format!("publisher on {topic}")))
