@@ -102,7 +102,21 @@ fn spec_defaults() -> Vec<(String, String)> {
             .map(str::trim)
             .collect();
         let defaults: Vec<&str> = default.split(',').map(str::trim).collect();
-        if firsts.len() > 1 && firsts.len() == defaults.len() {
+        // "a, b 3 floats each ... (0,0,0 / 1,1,1)": a list default per name.
+        let listed: Vec<&str> = line[..open]
+            .split_whitespace()
+            .scan(true, |more, w| {
+                let take = *more;
+                *more = w.ends_with(',');
+                take.then(|| w.trim_end_matches(','))
+            })
+            .collect();
+        let lists: Vec<String> = default.split(" / ").map(|d| format!("[{d}]")).collect();
+        if listed.len() > 1 && listed.len() == lists.len() {
+            for (n, d) in listed.iter().zip(lists) {
+                out.push((n.to_string(), d));
+            }
+        } else if firsts.len() > 1 && firsts.len() == defaults.len() {
             for (n, d) in firsts.iter().zip(&defaults) {
                 out.push((n.to_string(), d.to_string()));
             }
@@ -125,6 +139,9 @@ fn spec_value(text: &str) -> Value {
 }
 
 fn same_value(a: &Value, b: &Value) -> bool {
+    if let (Some(a), Some(b)) = (a.as_sequence(), b.as_sequence()) {
+        return a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_value(x, y));
+    }
     match (a.as_f64(), b.as_f64()) {
         (Some(x), Some(y)) => x == y,
         _ => a == b,
@@ -168,6 +185,7 @@ fn other_value(row: &ParamSpec) -> Value {
             Value::Number(n.into())
         }
         Kind::Float { .. } => Value::Number((d.as_f64().expect("number") + 1.5).into()),
+        Kind::Triple { .. } => serde_yaml::from_str("[0.25, 0.5, 2.0]").expect("yaml"),
         Kind::Choice => {
             let choices = (row.field)(&Parameters::default()).choices();
             let other = choices
@@ -209,6 +227,30 @@ fn services_declare_every_parameter_and_refuse_exactly_the_start_up_ones() {
 }
 
 #[test]
+fn list_parameters_refuse_wrong_shapes_and_non_numbers() {
+    for bad in [
+        "[1.0, 2.0]",
+        "[1, 2, 3, 4]",
+        "0.5",
+        "[a, 1, 2]",
+        "[.nan, 1, 1]",
+        "[1, 1, 0]",
+    ] {
+        let mut p = Parameters::default();
+        let e = p.set_from_str("crops.std", bad).expect_err(bad).to_string();
+        assert!(e.starts_with("parameter 'crops.std': "), "{bad}: {e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+    let mut p = Parameters::default();
+    p.set_from_str("crops.mean", "[0.485, 0.456, 0.406]")
+        .expect("ImageNet mean");
+    assert_eq!(p.crops_mean, [0.485, 0.456, 0.406]);
+    // Integers are numbers too, as in a ROS 2 params file.
+    p.set_from_str("crops.std", "[1, 2, 3]").expect("integers");
+    assert_eq!(p.crops_std, [1.0, 2.0, 3.0]);
+}
+
+#[test]
 fn bad_values_of_every_parameter_are_one_line_errors_naming_it() {
     let cases: Vec<(&str, Value)> = PARAMETERS
         .iter()
@@ -217,6 +259,11 @@ fn bad_values_of_every_parameter_are_one_line_errors_naming_it() {
                 Kind::Bool => Value::String("maybe".into()),
                 Kind::Int { max, .. } => Value::Number((max + 1).into()),
                 Kind::Float { min, .. } => Value::Number((min - 1.0).into()),
+                // The third value below the bound: one bad entry refuses the whole list.
+                Kind::Triple { min, .. } if min.is_finite() => {
+                    serde_yaml::from_str(&format!("[1.0, 1.0, {}]", min - 1.0)).expect("yaml")
+                }
+                Kind::Triple { .. } => serde_yaml::from_str("[1.0, .inf, 1.0]").expect("yaml"),
                 Kind::Choice => Value::String("sideways".into()),
                 Kind::Text(TextRule::Topic) => Value::String("no//topic".into()),
                 Kind::Text(TextRule::FileUrlOrEmpty) => Value::String("http://x".into()),

@@ -50,6 +50,7 @@ fn parameter_table_json() -> String {
                     serde_json::json!(if v.as_u64() == Some(min) { max } else { min })
                 }
                 Kind::Float { .. } => serde_json::json!(v.as_f64().expect("number") + 1.5),
+                Kind::Triple { .. } => serde_json::json!([0.25, 0.5, 2.0]),
                 Kind::Choice => {
                     let c = (s.field)(&d).choices();
                     serde_json::json!(c.into_iter().find(|c| Some(*c) != v.as_str()))

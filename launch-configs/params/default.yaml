@@ -47,6 +47,14 @@ kpe_encoder:
       width: 224
       # 0..65535. Every channel of crop samples outside the image (keep and paper); 8-bit crops saturate at 255.
       pad_value: 0
+      # bilinear | bicubic | area. bilinear, bicubic (Keys a = -0.75, OpenCV's INTER_CUBIC) or area (box filter when shrinking).
+      interpolation: bilinear
+      # image | tensor. Crops in shared memory: image (bytes) or tensor (float32 CHW RGB or mono, normalised); messages keep the image.
+      format: image
+      # 3 numbers. Per-channel mean (R, G, B; mono uses the first) subtracted from pixel / max in tensors.
+      mean: [0.0, 0.0, 0.0]
+      # 3 numbers, each > 0. Per-channel standard deviation the tensor divides by (each > 0).
+      std: [1.0, 1.0, 1.0]
     # latest | exact. start-up. latest (camera info is often latched) or exact (the detections' own stamp).
     camera_info_policy: latest
     # file:// URL or empty. start-up. Calibration YAML used until a CameraInfo arrives.

@@ -5,9 +5,9 @@
 use serde_yaml::Value;
 
 use super::parameters::{ParamError, QosInput};
-use crate::encoding::{Aspect, DenseLayout, EncodingKind, Outside, SparsePoints};
+use crate::encoding::{Aspect, DenseLayout, EncodingKind, Interpolation, Outside, SparsePoints};
 use crate::geometry::LensMode;
-use crate::pipeline::{CameraInfoPolicy, Mode};
+use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode};
 
 /// What a parameter accepts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +23,11 @@ pub enum Kind {
         min: f64,
         inclusive: bool,
         max: f64,
+    },
+    /// Three finite numbers, each above `min` (or at least `min` with `inclusive`).
+    Triple {
+        min: f64,
+        inclusive: bool,
     },
     /// One of the names of the field's type ([`Choice::OPTIONS`]).
     Choice,
@@ -50,6 +55,13 @@ impl Kind {
             Kind::Float { min, inclusive, .. } => {
                 format!("{} {min}", if inclusive { ">=" } else { ">" })
             }
+            Kind::Triple { min, .. } if min.is_infinite() => "3 numbers".into(),
+            Kind::Triple { min, inclusive } => {
+                format!(
+                    "3 numbers, each {} {min}",
+                    if inclusive { ">=" } else { ">" }
+                )
+            }
             Kind::Choice => choices.join(" \\| "),
             Kind::Text(TextRule::Topic) => "topic name".into(),
             Kind::Text(TextRule::FileUrlOrEmpty) => "file:// URL or empty".into(),
@@ -65,7 +77,12 @@ pub(crate) fn err(name: &str, message: impl Into<String>) -> ParamError {
     }
 }
 
-fn shown(v: &Value) -> String {
+/// `v` as one line of YAML (lists in flow style), for messages and generated files.
+pub(crate) fn shown(v: &Value) -> String {
+    if let Value::Sequence(items) = v {
+        let items: Vec<String> = items.iter().map(shown).collect();
+        return format!("[{}]", items.join(", "));
+    }
     match serde_yaml::to_string(v) {
         Ok(s) => s.trim().to_string(),
         Err(_) => "?".into(),
@@ -163,6 +180,34 @@ impl ParamValue for f64 {
             return Err(err(name, format!("must be {op} {min}, got {x}")));
         }
         *self = x;
+        Ok(())
+    }
+}
+
+impl ParamValue for [f64; 3] {
+    fn to_yaml(&self) -> Value {
+        Value::Sequence(self.iter().map(|x| Value::Number((*x).into())).collect())
+    }
+    fn set_yaml(&mut self, name: &str, kind: &Kind, v: &Value) -> Result<(), ParamError> {
+        let Kind::Triple { min, inclusive } = *kind else {
+            return Err(wrong_kind(name));
+        };
+        let bad = || {
+            err(
+                name,
+                format!("must be a list of 3 finite numbers, got {}", shown(v)),
+            )
+        };
+        let items = v.as_sequence().filter(|s| s.len() == 3).ok_or_else(bad)?;
+        let mut out = [0.0; 3];
+        for (o, item) in out.iter_mut().zip(items) {
+            *o = item.as_f64().filter(|x| x.is_finite()).ok_or_else(bad)?;
+            if !(if inclusive { *o >= min } else { *o > min }) {
+                let op = if inclusive { ">=" } else { ">" };
+                return Err(err(name, format!("each value must be {op} {min}, got {o}")));
+            }
+        }
+        *self = out;
         Ok(())
     }
 }
@@ -297,6 +342,19 @@ impl Choice for Aspect {
         ("square", Aspect::Square),
         ("grid", Aspect::Grid),
     ];
+}
+
+impl Choice for Interpolation {
+    const OPTIONS: &'static [(&'static str, Self)] = &[
+        ("bilinear", Interpolation::Bilinear),
+        ("bicubic", Interpolation::Bicubic),
+        ("area", Interpolation::Area),
+    ];
+}
+
+impl Choice for CropFormat {
+    const OPTIONS: &'static [(&'static str, Self)] =
+        &[("image", CropFormat::Image), ("tensor", CropFormat::Tensor)];
 }
 
 impl Choice for Outside {

@@ -7,6 +7,9 @@ use super::parameter_table::{PARAMETERS, ParamSpec};
 use super::parameters::Parameters;
 
 fn yaml_scalar(v: &serde_yaml::Value) -> String {
+    if v.is_sequence() {
+        return super::param_value::shown(v);
+    }
     match serde_yaml::to_string(v) {
         Ok(s) => s.trim_end().to_string(),
         Err(_) => "~".into(),

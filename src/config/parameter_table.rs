@@ -220,6 +220,40 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Every channel of crop samples outside the image (keep and paper); 8-bit crops saturate at 255."
     ),
     row!(
+        "crops.interpolation",
+        crops_interpolation,
+        Kind::Choice,
+        RUNTIME,
+        "bilinear, bicubic (Keys a = -0.75, OpenCV's INTER_CUBIC) or area (box filter when shrinking)."
+    ),
+    row!(
+        "crops.format",
+        crops_format,
+        Kind::Choice,
+        RUNTIME,
+        "Crops in shared memory: image (bytes) or tensor (float32 CHW RGB or mono, normalised); messages keep the image."
+    ),
+    row!(
+        "crops.mean",
+        crops_mean,
+        Kind::Triple {
+            min: f64::NEG_INFINITY,
+            inclusive: true
+        },
+        RUNTIME,
+        "Per-channel mean (R, G, B; mono uses the first) subtracted from pixel / max in tensors."
+    ),
+    row!(
+        "crops.std",
+        crops_std,
+        Kind::Triple {
+            min: 0.0,
+            inclusive: false
+        },
+        RUNTIME,
+        "Per-channel standard deviation the tensor divides by (each > 0)."
+    ),
+    row!(
         "camera_info_policy",
         camera_info_policy,
         Kind::Choice,

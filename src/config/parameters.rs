@@ -5,9 +5,12 @@ use thiserror::Error;
 
 use super::param_value::err;
 use super::parameter_table::spec;
-use crate::encoding::{Aspect, DenseShape, EncodingKind, EncodingParams, Outside, RegionPolicy};
+use crate::encoding::{
+    Aspect, DenseShape, EncodingKind, EncodingParams, Interpolation, Outside, RegionPolicy,
+    TensorNorm,
+};
 use crate::geometry::LensMode;
-use crate::pipeline::{CameraInfoPolicy, Mode, PipelineConfig};
+use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
 
 /// A bad parameter: which one, and what it accepts.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -40,6 +43,10 @@ pub struct Parameters {
     pub crops_enabled: bool,
     pub crops_height: u32,
     pub crops_width: u32,
+    pub crops_interpolation: Interpolation,
+    pub crops_format: CropFormat,
+    pub crops_mean: [f64; 3],
+    pub crops_std: [f64; 3],
     pub camera_info_policy: CameraInfoPolicy,
     pub camera_info_url: String,
     pub sync_slop_ms: f64,
@@ -76,6 +83,10 @@ impl Default for Parameters {
             crops_enabled: false,
             crops_height: 224,
             crops_width: 224,
+            crops_interpolation: Interpolation::Bilinear,
+            crops_format: CropFormat::Image,
+            crops_mean: [0.0; 3],
+            crops_std: [1.0; 3],
             camera_info_policy: CameraInfoPolicy::Latest,
             camera_info_url: String::new(),
             sync_slop_ms: 0.0,
@@ -158,6 +169,11 @@ impl Parameters {
             },
             pad_value: self.crops_pad_value.min(u32::from(u16::MAX)) as u16,
             crops: self.crops_enabled.then(|| self.dense_shape()),
+            crop_filter: self.crops_interpolation,
+            crop_tensor: (self.crops_format == CropFormat::Tensor).then_some(TensorNorm {
+                mean: self.crops_mean,
+                std: self.crops_std,
+            }),
             camera_info_policy: self.camera_info_policy,
             sync_slop_ms: self.sync_slop_ms,
             sync_queue_size: self.sync_queue_size,

@@ -6,7 +6,12 @@
 //! Integer channels round to nearest. Written by hand: no image crate resizes at arbitrary
 //! sample points into a caller's buffer.
 
+mod resample;
+
 use thiserror::Error;
+
+pub use resample::Interpolation;
+use resample::ResampleScratch;
 
 use super::dense::sample;
 use super::{DenseShape, OutputLenError};
@@ -173,42 +178,15 @@ impl<'a> CropSource<'a> {
         out: &mut [u8],
         scratch: &mut CropScratch,
     ) -> Result<(), CropError> {
-        #[cfg(target_arch = "x86_64")]
-        if super::simd::avx2() {
-            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
-            return unsafe { self.crop_avx2(b, shape, border, out, scratch) };
-        }
-        self.crop_impl(b, shape, border, out, scratch)
+        self.crop_with(b, shape, Interpolation::Bilinear, border, out, scratch)
     }
 
-    /// The same code compiled for AVX2 (bit-identical: no fused multiply-adds).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn crop_avx2(
+    /// As [`Self::crop_with_border`], sampling with `filter` (SPEC §3, "Crops").
+    pub fn crop_with(
         &self,
         b: &PixelBox,
         shape: &DenseShape,
-        border: Border,
-        out: &mut [u8],
-        scratch: &mut CropScratch,
-    ) -> Result<(), CropError> {
-        self.crop_impl(b, shape, border, out, scratch)
-    }
-
-    /// The pad value as the row buffer holds it.
-    fn pad(&self, border: Border) -> Option<f32> {
-        match border {
-            Border::Replicate => None,
-            Border::Constant(v) if self.format == PixelFormat::Mono16 => Some(f32::from(v)),
-            Border::Constant(v) => Some(f32::from(v.min(255))),
-        }
-    }
-
-    #[inline(always)]
-    fn crop_impl(
-        &self,
-        b: &PixelBox,
-        shape: &DenseShape,
+        filter: Interpolation,
         border: Border,
         out: &mut [u8],
         scratch: &mut CropScratch,
@@ -221,7 +199,69 @@ impl<'a> CropSource<'a> {
             }
             .into());
         }
-        let CropScratch { taps, row, gather } = scratch;
+        #[cfg(target_arch = "x86_64")]
+        if super::simd::avx2() {
+            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
+            unsafe { self.crop_avx2(b, shape, filter, border, out, scratch) };
+            return Ok(());
+        }
+        self.crop_impl(b, shape, filter, border, out, scratch);
+        Ok(())
+    }
+
+    /// The same code compiled for AVX2 (bit-identical: no fused multiply-adds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn crop_avx2(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        filter: Interpolation,
+        border: Border,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) {
+        self.crop_impl(b, shape, filter, border, out, scratch)
+    }
+
+    #[inline(always)]
+    fn crop_impl(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        filter: Interpolation,
+        border: Border,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) {
+        match filter {
+            Interpolation::Bilinear => self.bilinear(b, shape, border, out, scratch),
+            _ => self.resample(b, shape, filter, border, out, &mut scratch.resample),
+        }
+    }
+
+    /// The pad value as the row buffer holds it.
+    fn pad(&self, border: Border) -> Option<f32> {
+        match border {
+            Border::Replicate => None,
+            Border::Constant(v) if self.format == PixelFormat::Mono16 => Some(f32::from(v)),
+            Border::Constant(v) => Some(f32::from(v.min(255))),
+        }
+    }
+
+    /// The bilinear crop (the caller checked `out`'s length).
+    #[inline(always)]
+    fn bilinear(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        border: Border,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) {
+        let CropScratch {
+            taps, row, gather, ..
+        } = scratch;
         let pad = self.pad(border);
         let (lo, hi) = self.column_taps(b, shape, pad.is_some(), taps);
         let bpp = self.format.bytes_per_pixel();
@@ -262,7 +302,6 @@ impl<'a> CropSource<'a> {
             }
             self.horizontal_pass(row, taps, out_row);
         }
-        Ok(())
     }
 
     /// The horizontal taps of the crop's columns, relative to the source span they read
@@ -414,6 +453,7 @@ pub struct CropScratch {
     taps: Vec<Tap>,
     row: Vec<f32>,
     gather: GatherTaps,
+    resample: ResampleScratch,
 }
 
 /// The horizontal taps expanded to one entry per output byte (pixel x channel), for the

@@ -12,8 +12,9 @@ mod region;
 pub mod simd;
 mod sinusoids;
 mod sparse;
+mod tensor;
 
-pub use crop::{Border, CropError, CropScratch, CropSource, PixelFormat};
+pub use crop::{Border, CropError, CropScratch, CropSource, Interpolation, PixelFormat};
 pub use dense::{DenseEncoder, sample as grid_sample};
 pub use fast_atan::atan2 as fast_atan2;
 pub use params::{
@@ -22,6 +23,7 @@ pub use params::{
 pub use region::{Aspect, Outside, Region, RegionPolicy};
 pub use sinusoids::{SinCos, ladder};
 pub use sparse::{encode_sparse, encode_sparse_batch};
+pub use tensor::{TensorNorm, TensorWriter, tensor_channels, tensor_code};
 
 use thiserror::Error;
 

@@ -1,7 +1,7 @@
 //! `PipelineConfig`: the few settings the pipeline reads, apart from the node's parameter
 //! table, so the core does not depend on how a front end is configured.
 
-use crate::encoding::{DenseShape, EncodingParams, RegionPolicy};
+use crate::encoding::{DenseShape, EncodingParams, Interpolation, RegionPolicy, TensorNorm};
 use crate::geometry::LensMode;
 
 /// What each box is encoded into.
@@ -32,6 +32,16 @@ pub enum CameraInfoPolicy {
     Exact,
 }
 
+/// What shared memory carries as crops (`crops.format`); messages always carry images.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CropFormat {
+    /// The crop's bytes, in the image's own pixel format.
+    #[default]
+    Image,
+    /// Float32 CHW, RGB or mono, normalised ([`TensorNorm`]).
+    Tensor,
+}
+
 /// Everything the pipeline needs to know, checked by whoever built it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PipelineConfig {
@@ -46,6 +56,10 @@ pub struct PipelineConfig {
     pub pad_value: u16,
     /// Crops of this grid (the dense grid), or none.
     pub crops: Option<DenseShape>,
+    /// The filter crops are sampled with.
+    pub crop_filter: Interpolation,
+    /// Crops as normalised tensors in shared memory (`crops.format: tensor`), or not.
+    pub crop_tensor: Option<TensorNorm>,
     pub camera_info_policy: CameraInfoPolicy,
     pub sync_slop_ms: f64,
     pub sync_queue_size: u32,

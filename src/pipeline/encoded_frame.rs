@@ -1,7 +1,7 @@
 //! `EncodedFrame`: one frame's encodings in flat, reusable blocks (the layout shared memory
 //! wants), and their ROS message form, written as CDR straight from the blocks.
 
-use crate::encoding::{DenseLayout, EncodingKind, PixelFormat};
+use crate::encoding::{DenseLayout, EncodingKind, PixelFormat, tensor_channels, tensor_code};
 use crate::geometry::PixelBox;
 use crate::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
 use crate::msgs::sensor_msgs::Image;
@@ -60,15 +60,21 @@ pub struct EncodedFrame {
     pub crop_big_endian: bool,
     pub crop_height: u32,
     pub crop_width: u32,
+    /// Shared memory carries the crops as tensors (`crops.format: tensor`); the image
+    /// crops the messages carry are then kept in `image_crops`.
+    pub crop_tensor: bool,
+    pub(crate) image_crops: Vec<u8>,
 }
 
-/// Lengths of a frame's four blocks: f32 for angles, sparse and dense, bytes for crops.
+/// Lengths of a frame's blocks: f32 for angles, sparse, dense and tensors, bytes for
+/// crops. A frame has crops or tensors, not both.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct BlockSizes {
     pub angles: usize,
     pub sparse: usize,
     pub dense: usize,
     pub crops: usize,
+    pub tensors: usize,
 }
 
 /// Where `Pipeline::encode_prepared` writes a frame: four caller-owned slices.
@@ -78,6 +84,7 @@ pub struct FrameBlocks<'a> {
     pub sparse: &'a mut [f32],
     pub dense: &'a mut [f32],
     pub crops: &'a mut [u8],
+    pub tensors: &'a mut [f32],
 }
 
 impl FrameBlocks<'_> {
@@ -87,6 +94,7 @@ impl FrameBlocks<'_> {
             sparse: self.sparse.len(),
             dense: self.dense.len(),
             crops: self.crops.len(),
+            tensors: self.tensors.len(),
         }
     }
 }
@@ -98,6 +106,7 @@ pub struct BlockView<'a> {
     pub sparse: &'a [f32],
     pub dense: &'a [f32],
     pub crops: &'a [u8],
+    pub tensors: &'a [f32],
 }
 
 /// Blocks in the pipeline's own memory; capacity is kept from frame to frame.
@@ -107,6 +116,7 @@ pub struct OwnedBlocks {
     sparse: Vec<f32>,
     dense: Vec<f32>,
     crops: Vec<u8>,
+    tensors: Vec<f32>,
 }
 
 impl OwnedBlocks {
@@ -115,6 +125,7 @@ impl OwnedBlocks {
         self.sparse.resize(s.sparse, 0.0);
         self.dense.resize(s.dense, 0.0);
         self.crops.resize(s.crops, 0);
+        self.tensors.resize(s.tensors, 0.0);
     }
     pub(crate) fn as_mut(&mut self) -> FrameBlocks<'_> {
         FrameBlocks {
@@ -122,6 +133,7 @@ impl OwnedBlocks {
             sparse: &mut self.sparse,
             dense: &mut self.dense,
             crops: &mut self.crops,
+            tensors: &mut self.tensors,
         }
     }
 }
@@ -165,7 +177,12 @@ impl EncodedFrame {
             angles: 10 * n,
             sparse: self.sparse_len * n,
             dense: self.dense_len() * n,
-            crops: self.crop_len() * n,
+            crops: if self.crop_tensor {
+                0
+            } else {
+                self.crop_len() * n
+            },
+            tensors: self.tensor_len() * n,
         }
     }
 
@@ -180,18 +197,23 @@ impl EncodedFrame {
             o.sparse.get(..s.sparse),
             o.dense.get(..s.dense),
             o.crops.get(..s.crops),
+            o.tensors.get(..s.tensors),
         ) {
-            (true, Some(angles), Some(sparse), Some(dense), Some(crops)) => BlockView {
-                angles,
-                sparse,
-                dense,
-                crops,
-            },
+            (true, Some(angles), Some(sparse), Some(dense), Some(crops), Some(tensors)) => {
+                BlockView {
+                    angles,
+                    sparse,
+                    dense,
+                    crops,
+                    tensors,
+                }
+            }
             _ => BlockView {
                 angles: &[],
                 sparse: &[],
                 dense: &[],
                 crops: &[],
+                tensors: &[],
             },
         }
     }
@@ -207,6 +229,34 @@ impl EncodedFrame {
         })
     }
 
+    /// f32 per ROI of the tensors block (0 unless crops are tensors).
+    pub fn tensor_len(&self) -> usize {
+        match self.crop_format {
+            Some(f) if self.crop_tensor => {
+                self.crop_height as usize * self.crop_width as usize * tensor_channels(f)
+            }
+            _ => 0,
+        }
+    }
+
+    /// The shared-memory `crop_pixel_format` (SPEC §6): 0 without crops, 7 or 8 for tensors.
+    pub fn crop_code(&self) -> u32 {
+        match self.crop_format {
+            Some(f) if self.crop_tensor => tensor_code(f),
+            Some(f) => f.code(),
+            None => 0,
+        }
+    }
+
+    /// The image crops of every ROI: in the blocks, or the frame's own with tensors.
+    fn crop_bytes<'a>(&'a self, b: &BlockView<'a>) -> &'a [u8] {
+        if self.crop_tensor {
+            &self.image_crops
+        } else {
+            b.crops
+        }
+    }
+
     /// The crop of ROI `i` as a sensor_msgs/Image (empty without crops).
     fn crop_image(&self, b: &BlockView<'_>, i: usize) -> Image {
         let n = self.crop_len();
@@ -218,7 +268,7 @@ impl EncodedFrame {
                 encoding: self.crop_encoding.clone(),
                 is_bigendian: u8::from(self.crop_big_endian),
                 step: self.crop_width * f.bytes_per_pixel() as u32,
-                data: part(b.crops, i, n).to_vec(),
+                data: part(self.crop_bytes(b), i, n).to_vec(),
             },
             _ => Image::default(),
         }
@@ -318,7 +368,7 @@ impl EncodedFrame {
                     w.string(&self.crop_encoding);
                     w.u8(u8::from(self.crop_big_endian));
                     w.u32(self.crop_width * f.bytes_per_pixel() as u32);
-                    w.bytes(part(b.crops, i, n));
+                    w.bytes(part(self.crop_bytes(&b), i, n));
                 }
                 _ => {
                     w.header(&Header::default());

@@ -11,7 +11,7 @@ mod problem;
 mod processor;
 
 pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
-pub use config::{CameraInfoPolicy, Mode, PipelineConfig};
+pub use config::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
 pub use counters::{Counters, ShmCounters};
 pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};
 pub use problem::{Input, Problem, ShmProblem};

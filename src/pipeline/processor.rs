@@ -9,7 +9,8 @@ use super::counters::Counters;
 use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
 use super::problem::{Input, Problem};
 use crate::encoding::{
-    Border, CropScratch, CropSource, DenseEncoder, EncodingParams, Outside, encode_sparse_batch,
+    Border, CropScratch, CropSource, DenseEncoder, EncodingParams, Outside, TensorWriter,
+    encode_sparse_batch,
 };
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs;
@@ -82,6 +83,8 @@ pub struct Pipeline {
     cache: CameraModelCache,
     dense: DenseEncoder,
     crop_scratch: CropScratch,
+    /// Crops to tensors, when `crops.format` is tensor.
+    tensors: Option<TensorWriter>,
     /// The regions the encodings describe, one per ROI.
     boxes: Vec<PixelBox>,
     /// The regions the crops show (with `roi.outside: keep | paper`, past the image too).
@@ -107,6 +110,7 @@ impl Pipeline {
             cache: CameraModelCache::default(),
             dense: DenseEncoder::new(),
             crop_scratch: CropScratch::default(),
+            tensors: config.crop_tensor.map(TensorWriter::new),
             boxes: Vec::new(),
             crop_boxes: Vec::new(),
             frame: EncodedFrame::default(),
@@ -143,6 +147,9 @@ impl Pipeline {
             };
         }
         self.enc = config.encoding;
+        if self.tensors.as_ref().map(TensorWriter::norm) != config.crop_tensor {
+            self.tensors = config.crop_tensor.map(TensorWriter::new);
+        }
         // The models depend on `lens` and `image_is_rectified`.
         self.cache = CameraModelCache::default();
     }
@@ -335,7 +342,16 @@ impl Pipeline {
         }
         self.counters.points_beyond_fold += fold;
         if let Some(img) = &prepared.image {
-            self.crops(img, blocks.crops);
+            if self.frame.crop_tensor {
+                // The message's crops live in the frame; the tensors go to the blocks.
+                let mut crops = std::mem::take(&mut self.frame.image_crops);
+                crops.resize(self.frame.crop_len() * self.boxes.len(), 0);
+                self.crops(img, &mut crops);
+                self.frame.image_crops = crops;
+                self.tensors_of_crops(blocks.tensors);
+            } else {
+                self.crops(img, blocks.crops);
+            }
         }
         self.counters.frames_out += 1;
         self.counters.rois_encoded += self.boxes.len() as u64;
@@ -345,6 +361,25 @@ impl Pipeline {
     fn internal(&mut self, e: String) -> EncodeError {
         self.last_problem = Some(Problem::Internal(e.clone()));
         EncodeError::Internal(e)
+    }
+
+    /// The tensors of the frame's image crops into `out`.
+    fn tensors_of_crops(&mut self, out: &mut [f32]) {
+        let (f, n, t) = (&self.frame, self.frame.crop_len(), self.frame.tensor_len());
+        let (Some(writer), Some(format)) = (&self.tensors, f.crop_format) else {
+            return;
+        };
+        if n == 0 || t == 0 {
+            return;
+        }
+        for (crop, chunk) in f.image_crops.chunks_exact(n).zip(out.chunks_exact_mut(t)) {
+            if let Err(e) = writer.write(format, f.crop_big_endian, crop, chunk) {
+                // Cannot happen: both lengths come from the same frame shape.
+                chunk.fill(0.0);
+                self.counters.crops_failed += 1;
+                self.last_problem = Some(Problem::NoCrops(e.into()));
+            }
+        }
     }
 
     /// Crops of every ROI into `out` (prepare checked that the image can be cropped).
@@ -361,8 +396,9 @@ impl Pipeline {
             Outside::Clip => Border::Replicate,
             Outside::Keep | Outside::Paper => Border::Constant(self.config.pad_value),
         };
+        let filter = self.config.crop_filter;
         for (b, chunk) in self.crop_boxes.iter().zip(out.chunks_exact_mut(n)) {
-            let cropped = src.crop_with_border(b, &shape, border, chunk, &mut self.crop_scratch);
+            let cropped = src.crop_with(b, &shape, filter, border, chunk, &mut self.crop_scratch);
             if let Err(e) = cropped {
                 // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
                 chunk.fill(0);
@@ -376,6 +412,7 @@ impl Pipeline {
     fn prepare_crops(&mut self, image: Option<&Image>) -> bool {
         let out = &mut self.frame;
         out.crop_format = None;
+        out.crop_tensor = false;
         (out.crop_height, out.crop_width) = (0, 0);
         let Some(shape) = self.config.crops else {
             return false;
@@ -393,6 +430,7 @@ impl Pipeline {
         out.crop_encoding.clear();
         out.crop_encoding.push_str(&img.encoding);
         out.crop_big_endian = src.is_big_endian();
+        out.crop_tensor = self.tensors.is_some();
         (out.crop_height, out.crop_width) = (shape.height, shape.width);
         true
     }
@@ -427,9 +465,11 @@ impl Pipeline {
         let (p, enc) = (&self.config, &self.enc);
         let sparse_len = if p.mode.sparse() { enc.sparse_len() } else { 0 };
         let dense_len = if p.mode.dense() { enc.dense_len() } else { 0 };
+        // Up to 4 bytes a pixel; tensors add 12 (three f32) to the image crop kept for messages.
+        let per_pixel = if p.crop_tensor.is_some() { 16 } else { 4 };
         let crop_max = p
             .crops
-            .map_or(0, |s| 4 * u64::from(s.height) * u64::from(s.width));
+            .map_or(0, |s| per_pixel * u64::from(s.height) * u64::from(s.width));
         4 * (10 + sparse_len + dense_len) as u64 + crop_max + 96
     }
 

@@ -151,7 +151,8 @@ impl FrameLayout {
         let sparse_offset = align_up(angles_offset + 4 * sizes.angles);
         let dense_offset = align_up(sparse_offset + 4 * sizes.sparse);
         let crops_offset = align_up(dense_offset + 4 * sizes.dense);
-        let total = align_up(crops_offset + sizes.crops).max(BLOCK_ALIGN);
+        // Crops or tensors (one of them is empty) share the last block.
+        let total = align_up(crops_offset + sizes.crops + 4 * sizes.tensors).max(BLOCK_ALIGN);
         Self {
             num_rois: n,
             sizes,
@@ -200,7 +201,7 @@ impl FrameLayout {
             dense_width: frame.dense_width,
             crop_height: frame.crop_height,
             crop_width: frame.crop_width,
-            crop_pixel_format: frame.crop_format.map_or(0, |f| f.code()),
+            crop_pixel_format: frame.crop_code(),
             reserved: 0,
             rois_offset: self.rois_offset as u64,
             angles_offset: self.angles_offset as u64,
@@ -252,7 +253,11 @@ impl FrameLayout {
                 self.crops_offset,
                 s.dense.saturating_mul(4),
             ),
-            (self.crops_offset, self.total, s.crops),
+            (
+                self.crops_offset,
+                self.total,
+                s.tensors.saturating_mul(4).saturating_add(s.crops),
+            ),
         ];
         if self.rois_offset != 0
             || spans
@@ -271,7 +276,9 @@ impl FrameLayout {
         angles[4 * s.angles..].fill(0);
         sparse[4 * s.sparse..].fill(0);
         dense[4 * s.dense..].fill(0);
-        crops[s.crops..].fill(0);
+        let (crops, tensors) = crops.split_at_mut(s.crops);
+        let (tensors, tail) = tensors.split_at_mut(4 * s.tensors);
+        tail.fill(0);
         // Offsets are multiples of 64 from a 64-aligned start, so these casts cannot fail.
         let cast = |b: &'a mut [u8]| -> Result<&'a mut [f32], LayoutError> {
             bytemuck::try_cast_slice_mut(b).map_err(|_| LayoutError::PayloadMisaligned)
@@ -284,7 +291,8 @@ impl FrameLayout {
                 angles: cast(&mut angles[..4 * s.angles])?,
                 sparse: cast(&mut sparse[..4 * s.sparse])?,
                 dense: cast(&mut dense[..4 * s.dense])?,
-                crops: &mut crops[..s.crops],
+                crops,
+                tensors: cast(tensors)?,
             },
         ))
     }
@@ -304,12 +312,15 @@ impl FrameLayout {
             mul(u64::from(h.dense_channels), u64::from(h.dense_height))?,
             u64::from(h.dense_width),
         )?;
-        let bpp = match h.crop_pixel_format {
-            0 => 0,
-            1 => 1,
-            2 | 3 => 3,
-            4 | 5 => 4,
-            6 => 2,
+        // Bytes per pixel, and whether the block holds f32 tensors.
+        let (bpp, tensor) = match h.crop_pixel_format {
+            0 => (0, false),
+            1 => (1, false),
+            2 | 3 => (3, false),
+            4 | 5 => (4, false),
+            6 => (2, false),
+            7 => (12, true),
+            8 => (4, true),
             _ => return Err(LayoutError::Overflow),
         };
         let crop = mul(mul(u64::from(h.crop_height), u64::from(h.crop_width))?, bpp)?;
@@ -345,7 +356,8 @@ impl FrameLayout {
                 angles: to(n * 10)?,
                 sparse: to(n * u64::from(h.sparse_len))?,
                 dense: to(n * dense)?,
-                crops: to(n * crop)?,
+                crops: if tensor { 0 } else { to(n * crop)? },
+                tensors: if tensor { to(n * crop / 4)? } else { 0 },
             },
             rois_offset: to(h.rois_offset)?,
             angles_offset: to(h.angles_offset)?,
@@ -386,6 +398,7 @@ impl FrameLayout {
                 sparse: floats("sparse", self.sparse_offset, s.sparse)?,
                 dense: floats("dense", self.dense_offset, s.dense)?,
                 crops: get("crops", self.crops_offset, s.crops)?,
+                tensors: floats("tensors", self.crops_offset, s.tensors)?,
             },
         ))
     }

@@ -14,6 +14,9 @@ pub fn to_ros(v: &Value) -> ParameterValue {
         }
         Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap_or(f64::NAN)),
         Value::String(s) => ParameterValue::String(s.clone()),
+        Value::Sequence(items) => {
+            ParameterValue::DoubleArray(items.iter().filter_map(Value::as_f64).collect())
+        }
         _ => ParameterValue::NotSet,
     }
 }
@@ -24,6 +27,9 @@ fn from_ros(v: &ParameterValue) -> Option<Value> {
         ParameterValue::Integer(i) => Value::Number((*i).into()),
         ParameterValue::Double(d) => Value::Number((*d).into()),
         ParameterValue::String(s) => Value::String(s.clone()),
+        ParameterValue::DoubleArray(d) => {
+            Value::Sequence(d.iter().map(|x| Value::Number((*x).into())).collect())
+        }
         _ => return None,
     })
 }

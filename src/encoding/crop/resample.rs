@@ -1,0 +1,403 @@
+//! Bicubic and area crops (SPEC §3, "Crops"): one separable resampler whose taps are
+//! worked out once per crop and axis, then applied as a vertical pass (source rows blended
+//! into one row of floats, contiguous and vectorised) and a horizontal pass (that row
+//! sampled at the column taps).
+//!
+//! Taps are stored per output sample with a variable count, and the part of an area
+//! footprint that lies outside the image is merged into one tap (the border pixel or the
+//! pad value), so a hostile box a million pixels wide costs taps in proportion to the
+//! image, not to the box. Bilinear crops keep their own, faster kernel in `crop.rs`.
+
+use super::{Border, CropSource, PixelFormat, round_bits};
+use crate::encoding::DenseShape;
+use crate::encoding::dense::sample;
+use crate::geometry::PixelBox;
+
+/// The filter a crop samples the image with (`crops.interpolation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// Two taps per axis (today's crops).
+    #[default]
+    Bilinear,
+    /// Keys' cubic convolution with a = -0.75 (OpenCV's `INTER_CUBIC`), four taps per axis.
+    Bicubic,
+    /// The box filter over each output pixel's footprint where it covers more than one
+    /// source pixel, bilinear where it does not (OpenCV's `INTER_AREA` when shrinking).
+    Area,
+}
+
+/// A tap index that reads the constant border instead of a pixel.
+const PAD: usize = usize::MAX;
+
+/// Keys' parameter, as OpenCV's `INTER_CUBIC`.
+const KEYS_A: f64 = -0.75;
+
+/// The four Keys weights of taps `floor(u) - 1 .. floor(u) + 2` for fraction `t`; the last
+/// is one minus the others, so the weights sum to one and flat areas stay flat.
+fn keys_weights(t: f64) -> [f64; 4] {
+    let a = KEYS_A;
+    let near = |x: f64| ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
+    let far = |x: f64| ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
+    let w0 = far(1.0 + t);
+    let w1 = near(t);
+    let w2 = near(1.0 - t);
+    [w0, w1, w2, 1.0 - w0 - w1 - w2]
+}
+
+/// The taps of one axis of a crop: output sample `i` reads `index[start[i]..start[i + 1]]`
+/// (source pixels, or [`PAD`]) with the matching weights.
+#[derive(Debug, Clone, Default)]
+pub(super) struct AxisTaps {
+    start: Vec<usize>,
+    index: Vec<usize>,
+    weight: Vec<f32>,
+}
+
+/// What one axis of a crop is: the region's extent, the output count, the source size.
+struct Axis {
+    lo: f64,
+    hi: f64,
+    n_out: u32,
+    align_corners: bool,
+    n_src: usize,
+}
+
+impl AxisTaps {
+    /// The taps of `axis` for `filter`; `constant` makes taps outside the image [`PAD`]
+    /// (else they read the nearest border pixel).
+    fn build(&mut self, filter: Interpolation, axis: &Axis, constant: bool) {
+        self.start.clear();
+        self.index.clear();
+        self.weight.clear();
+        let footprint = (axis.hi - axis.lo) / f64::from(axis.n_out);
+        for i in 0..axis.n_out {
+            self.start.push(self.index.len());
+            let u = sample(axis.lo, axis.hi, axis.n_out, i, axis.align_corners);
+            match filter {
+                Interpolation::Bicubic => self.cubic(u, axis.n_src, constant),
+                Interpolation::Area if footprint > 1.0 => {
+                    self.area(u, footprint, axis.n_src, constant)
+                }
+                _ => self.linear(u, axis.n_src, constant),
+            }
+        }
+        self.start.push(self.index.len());
+    }
+
+    /// Pushes pixel `k` (any integer, as f64) with weight `w`, applying the border rule.
+    fn push(&mut self, k: f64, w: f64, n_src: usize, constant: bool) {
+        let last = (n_src - 1) as f64;
+        let index = if (0.0..=last).contains(&k) {
+            k as usize
+        } else if constant {
+            PAD
+        } else if k < 0.0 {
+            0
+        } else {
+            n_src - 1
+        };
+        self.index.push(index);
+        self.weight.push(w as f32);
+    }
+
+    fn cubic(&mut self, u: f64, n_src: usize, constant: bool) {
+        let f = u.floor();
+        for (d, w) in keys_weights(u - f).into_iter().enumerate() {
+            self.push(f - 1.0 + d as f64, w, n_src, constant);
+        }
+    }
+
+    fn linear(&mut self, u: f64, n_src: usize, constant: bool) {
+        let f = u.floor();
+        let t = u - f;
+        self.push(f, 1.0 - t, n_src, constant);
+        self.push(f + 1.0, t, n_src, constant);
+    }
+
+    /// Source pixel `k` covers `[k - 0.5, k + 0.5]`; the footprint `[u - s/2, u + s/2]`
+    /// weights each by the length it covers, over `s`. The parts before the first pixel
+    /// and after the last are one tap each.
+    fn area(&mut self, u: f64, s: f64, n_src: usize, constant: bool) {
+        let (a, b) = (u - s / 2.0, u + s / 2.0);
+        let (first, last) = (-0.5, n_src as f64 - 0.5);
+        if a < first {
+            self.push(-1.0, (b.min(first) - a) / s, n_src, constant);
+        }
+        let k0 = (a.max(first) + 0.5).floor().max(0.0);
+        let k1 = (b.min(last) - 0.5).ceil().min((n_src - 1) as f64);
+        let mut k = k0;
+        while k <= k1 {
+            let len = b.min(k + 0.5) - a.max(k - 0.5);
+            if len > 0.0 {
+                self.push(k, len / s, n_src, constant);
+            }
+            k += 1.0;
+        }
+        if b > last {
+            self.push(n_src as f64, (b - a.max(last)) / s, n_src, constant);
+        }
+    }
+
+    fn taps(&self, i: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let (s, e) = (self.start[i], self.start[i + 1]);
+        self.index[s..e]
+            .iter()
+            .copied()
+            .zip(self.weight[s..e].iter().copied())
+    }
+
+    /// The first and last source pixel any tap reads (none if every tap is padding).
+    fn span(&self) -> Option<(usize, usize)> {
+        let real = self.index.iter().copied().filter(|&k| k != PAD);
+        Some((real.clone().min()?, real.max()?))
+    }
+
+    /// Indices rewritten relative to `lo`, in channel units; [`PAD`] becomes `pad_at`.
+    fn relative(&mut self, lo: usize, ch: usize, pad_at: usize) {
+        for k in &mut self.index {
+            *k = if *k == PAD { pad_at } else { (*k - lo) * ch };
+        }
+    }
+}
+
+/// Reusable scratch space of the resampler.
+#[derive(Debug, Clone, Default)]
+pub(super) struct ResampleScratch {
+    rows: AxisTaps,
+    cols: AxisTaps,
+    row: Vec<f32>,
+}
+
+impl CropSource<'_> {
+    /// The crop of `b` on `shape` with `filter` (bicubic or area) into `out`, which the
+    /// caller checked holds one crop.
+    #[inline(always)]
+    pub(super) fn resample(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        filter: Interpolation,
+        border: Border,
+        out: &mut [u8],
+        s: &mut ResampleScratch,
+    ) {
+        let pad = self.pad(border);
+        let constant = pad.is_some();
+        let axis = |lo, hi, n_out, n_src| Axis {
+            lo,
+            hi,
+            n_out,
+            align_corners: shape.align_corners,
+            n_src,
+        };
+        s.rows.build(
+            filter,
+            &axis(b.y_min, b.y_max, shape.height, self.height),
+            constant,
+        );
+        s.cols.build(
+            filter,
+            &axis(b.x_min, b.x_max, shape.width, self.width),
+            constant,
+        );
+        let ch = self.format.channels();
+        let (lo, hi) = s.cols.span().unwrap_or((0, 0));
+        let span = (hi - lo + 1) * ch;
+        s.cols.relative(lo, ch, span);
+        // The columns, one pixel of padding, and four spare floats for 4-lane loads.
+        s.row.clear();
+        s.row.resize(span + ch + 4, 0.0);
+        let pad = pad.unwrap_or(0.0);
+        let bpp = self.format.bytes_per_pixel();
+        let row_bytes = shape.width as usize * bpp;
+        for (i, out_row) in out.chunks_exact_mut(row_bytes).enumerate() {
+            self.vertical(&s.rows, i, (lo, hi), pad, &mut s.row[..span]);
+            s.row[span..span + ch].fill(pad);
+            self.horizontal(&s.row, &s.cols, out_row);
+        }
+    }
+
+    /// Output row `i`'s source rows blended over columns `lo..=hi` into `dst`.
+    #[inline(always)]
+    fn vertical(
+        &self,
+        rows: &AxisTaps,
+        i: usize,
+        (lo, hi): (usize, usize),
+        pad: f32,
+        dst: &mut [f32],
+    ) {
+        let bpp = self.format.bytes_per_pixel();
+        let bytes = lo * bpp..(hi + 1) * bpp;
+        let mut first = true;
+        for (r, w) in rows.taps(i) {
+            let src = (r != PAD)
+                .then(|| self.data.get(r * self.step..))
+                .flatten()
+                .and_then(|row| row.get(bytes.clone()));
+            match src {
+                Some(src) => self.accumulate(src, w, first, dst),
+                None if first => dst.fill(w * pad),
+                None => dst.iter_mut().for_each(|d| *d += w * pad),
+            }
+            first = false;
+        }
+        if first {
+            dst.fill(pad);
+        }
+    }
+
+    /// `dst = w * src` (first tap) or `dst += w * src`, one float per channel.
+    #[inline(always)]
+    fn accumulate(&self, src: &[u8], w: f32, first: bool, dst: &mut [f32]) {
+        if self.format == PixelFormat::Mono16 {
+            let be = self.big_endian;
+            for (d, p) in dst.iter_mut().zip(src.chunks_exact(2)) {
+                let v = f32::from(if be {
+                    u16::from_be_bytes([p[0], p[1]])
+                } else {
+                    u16::from_le_bytes([p[0], p[1]])
+                });
+                *d = if first { w * v } else { *d + w * v };
+            }
+        } else if first {
+            for (d, v) in dst.iter_mut().zip(src) {
+                *d = w * f32::from(*v);
+            }
+        } else {
+            for (d, v) in dst.iter_mut().zip(src) {
+                *d += w * f32::from(*v);
+            }
+        }
+    }
+
+    /// The blended row sampled at the column taps, rounded and saturated, into `out_row`.
+    #[inline(always)]
+    fn horizontal(&self, row: &[f32], cols: &AxisTaps, out_row: &mut [u8]) {
+        match self.format {
+            PixelFormat::Mono8 => horizontal_scalar::<1>(row, cols, out_row),
+            PixelFormat::Rgb8 | PixelFormat::Bgr8 => horizontal_x4::<3>(row, cols, out_row),
+            PixelFormat::Rgba8 | PixelFormat::Bgra8 => horizontal_x4::<4>(row, cols, out_row),
+            PixelFormat::Mono16 => {
+                for (j, px) in out_row.chunks_exact_mut(2).enumerate() {
+                    let v = cols.taps(j).fold(0.0f32, |acc, (k, w)| {
+                        acc + w * row.get(k).copied().unwrap_or(0.0)
+                    });
+                    let v = round_bits(v.clamp(0.0, 65535.0)) as u16;
+                    px.copy_from_slice(&if self.big_endian {
+                        v.to_be_bytes()
+                    } else {
+                        v.to_le_bytes()
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The horizontal pass for 8-bit formats with `C` channels, one channel at a time.
+#[inline(always)]
+fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
+    for (j, px) in out.chunks_exact_mut(C).enumerate() {
+        let mut acc = [0.0f32; C];
+        for (k, w) in cols.taps(j) {
+            let Some(p) = row.get(k..k + C) else { continue };
+            for c in 0..C {
+                acc[c] += w * p[c];
+            }
+        }
+        for c in 0..C {
+            px[c] = round_bits(acc[c].clamp(0.0, 255.0)) as u8;
+        }
+    }
+}
+
+/// The horizontal pass for 3- and 4-channel 8-bit formats: one pixel's channels as one
+/// 4-lane vector (SSE2, part of every x86-64). The same sums in the same order as
+/// [`horizontal_scalar`], so both give the same bytes; rounding to nearest even and
+/// saturation as [`round_bits`] after clamping.
+#[inline(always)]
+fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        for (j, px) in out.chunks_exact_mut(C).enumerate() {
+            // SAFETY: each 4-float load is inside `row`, checked before it; SSE2 is part of
+            // the x86-64 baseline.
+            let bytes = unsafe {
+                let mut acc = _mm_setzero_ps();
+                for (k, w) in cols.taps(j) {
+                    if k + 4 > row.len() {
+                        continue; // cannot happen: the row carries four spare floats
+                    }
+                    let p = _mm_loadu_ps(row.as_ptr().add(k));
+                    acc = _mm_add_ps(acc, _mm_mul_ps(_mm_set1_ps(w), p));
+                }
+                let i = _mm_cvtps_epi32(acc);
+                let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
+                _mm_cvtsi128_si32(p).to_le_bytes()
+            };
+            px.copy_from_slice(&bytes[..C]);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    horizontal_scalar::<C>(row, cols, out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(lo: f64, hi: f64, n_out: u32, n_src: usize) -> Axis {
+        Axis {
+            lo,
+            hi,
+            n_out,
+            align_corners: false,
+            n_src,
+        }
+    }
+
+    fn weights_sum_to_one(t: &AxisTaps, n: usize) {
+        for i in 0..n {
+            let s: f32 = t.taps(i).map(|(_, w)| w).sum();
+            assert!((s - 1.0).abs() < 1e-6, "sample {i}: {s}");
+        }
+    }
+
+    #[test]
+    fn keys_weights_interpolate_and_sum_to_one() {
+        assert_eq!(keys_weights(0.0), [0.0, 1.0, 0.0, 0.0]);
+        let w = keys_weights(0.5);
+        // Keys at distances 1.5 and 0.5 with a = -0.75: -0.09375 and 0.59375.
+        assert!((w[0] + 0.09375).abs() < 1e-12 && (w[1] - 0.59375).abs() < 1e-12);
+        assert!((w[0] - w[3]).abs() < 1e-12 && (w[1] - w[2]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn area_taps_cover_the_footprint_and_merge_the_outside() {
+        let mut t = AxisTaps::default();
+        // 10 source pixels, the region [-0.5, 9.5] to 4 outputs: footprint 2.5.
+        t.build(Interpolation::Area, &axis(-0.5, 9.5, 4, 10), false);
+        weights_sum_to_one(&t, 4);
+        let first: Vec<_> = t.taps(0).collect();
+        assert_eq!(first, vec![(0, 0.4), (1, 0.4), (2, 0.2)]);
+        // A region a million pixels wide: two outside taps and the image's pixels at most.
+        t.build(Interpolation::Area, &axis(-5e5, 5e5, 3, 10), true);
+        weights_sum_to_one(&t, 3);
+        assert!(t.index.len() <= 3 * 2 + 10, "{}", t.index.len());
+        assert!(t.taps(0).all(|(k, _)| k == PAD));
+    }
+
+    #[test]
+    fn bicubic_taps_replicate_or_pad_outside() {
+        let mut t = AxisTaps::default();
+        t.build(Interpolation::Bicubic, &axis(-1.0, 1.0, 2, 5), false);
+        let idx: Vec<_> = t.taps(0).map(|(k, _)| k).collect();
+        assert_eq!(idx, vec![0, 0, 0, 1]); // u = -0.5: taps -2, -1, 0, 1
+        t.build(Interpolation::Bicubic, &axis(-1.0, 1.0, 2, 5), true);
+        let idx: Vec<_> = t.taps(0).map(|(k, _)| k).collect();
+        assert_eq!(idx, vec![PAD, PAD, 0, 1]);
+        weights_sum_to_one(&t, 2);
+    }
+}
