@@ -583,3 +583,60 @@ fn a_node_killed_with_sigkill_leaves_nothing_that_stops_the_next() {
         String::from_utf8_lossy(&done.stderr)
     );
 }
+
+/// `crops.format: tensor` with the paper's recipe and ImageNet normalisation: the Python
+/// consumer's (N, C, H, W) float32 views of every frame (rgb8, bgr8 and mono8 inputs) are
+/// numpy's normalisation of the message's crop, and of OpenCV's crop of the same region.
+#[test]
+fn shared_memory_tensors_are_the_normalised_crops() {
+    let dir = common::temp_dir("shm_tensors");
+    let (inp, out, saved) = (
+        dir.join("in.mcap"),
+        dir.join("out.mcap"),
+        dir.join("tensors.npz"),
+    );
+    common::run_peer("crops_opencv.py", &["make", s(&inp), "paper"]);
+    let svc = service("tensors");
+    let peer = Peer::start(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/peers/save_shm_tensors.py"),
+        &[&svc, "12", s(&saved)],
+    );
+    assert_eq!(peer.line(Duration::from_secs(60)), "ready");
+    let service_param = format!("iceoryx2.service:={svc}");
+    let mut args = vec!["replay", s(&inp), "--out", s(&out), "--publish", "iceoryx2"];
+    args.extend(["--delay", "0.3", "--ros-args", "-p", &service_param]);
+    for p in [
+        "iceoryx2.buffer_size:=64",
+        "crops.enabled:=true",
+        "crops.height:=32",
+        "crops.width:=32",
+        "roi.aspect:=square",
+        "roi.scale:=1.5",
+        "roi.outside:=paper",
+        "crops.interpolation:=bicubic",
+        "crops.format:=tensor",
+        "crops.mean:=[0.485, 0.456, 0.406]",
+        "crops.std:=[0.229, 0.224, 0.225]",
+    ] {
+        args.extend(["-p", p]);
+    }
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(
+        stdout.contains("iceoryx2: 12 frames sent, 0 loan failures"),
+        "{stdout}"
+    );
+    let mut peer = peer;
+    let verdict = peer.line(Duration::from_secs(120));
+    assert_eq!(verdict, "saved 12 frames (formats [7, 8])");
+    assert!(peer.child.wait().expect("wait").success());
+    let log = common::run_peer(
+        "crops_opencv.py",
+        &["check", s(&inp), s(&out), "paper", s(&saved)],
+    );
+    assert!(
+        log.contains("ok paper: ") && log.contains("tensors within"),
+        "{log}"
+    );
+    println!("{}", log.trim());
+}

@@ -29,6 +29,8 @@ PIXEL_FORMATS = {
     5: ("bgra8", 4, np.uint8),
     6: ("mono16", 1, np.uint16),
 }
+# crops.format: tensor -> (name, channels); float32, channel-planar (N, C, H, W)
+TENSOR_FORMATS = {7: ("rgb tensor", 3), 8: ("mono tensor", 1)}
 
 
 class KpeFrameHeader(ctypes.Structure):
@@ -121,9 +123,17 @@ def frame_arrays(sample):
     c, dh, dw = h.dense_channels, h.dense_height, h.dense_width
     shape = (n, dh, dw, c) if h.flags & 1 else (n, c, dh, dw)
     out["dense"] = view("<f4", h.dense_offset, n * c * dh * dw, shape)
-    if h.crop_pixel_format:
+    ch_, cw = h.crop_height, h.crop_width
+    if h.crop_pixel_format in PIXEL_FORMATS:
         _, ch, dt = PIXEL_FORMATS[h.crop_pixel_format]
-        out["crops"] = view(dt, h.crops_offset, n * h.crop_height * h.crop_width * ch, (n, h.crop_height, h.crop_width, ch))
+        out["crops"] = view(dt, h.crops_offset, n * ch_ * cw * ch, (n, ch_, cw, ch))
+    elif h.crop_pixel_format in TENSOR_FORMATS:
+        # Ready for a network: torch.from_numpy(out["crops"]) is an (N, C, H, W) tensor
+        # over the same shared memory, no copy (read-only: copy it before editing in place).
+        _, ch = TENSOR_FORMATS[h.crop_pixel_format]
+        out["crops"] = view("<f4", h.crops_offset, n * ch * ch_ * cw, (n, ch, ch_, cw))
+    elif h.crop_pixel_format:
+        raise ValueError(f"unknown crop_pixel_format {h.crop_pixel_format}")
     return h, out
 
 
@@ -135,7 +145,8 @@ def summary(h, arrays):
         f"{h.num_rois} ROIs {enc} L={h.num_frequencies} sparse{list(arrays['sparse'].shape)} dense{list(arrays['dense'].shape)}",
     ]
     if "crops" in arrays:
-        parts.append(f"crops{list(arrays['crops'].shape)} {PIXEL_FORMATS[h.crop_pixel_format][0]}")
+        name = {**PIXEL_FORMATS, **TENSOR_FORMATS}[h.crop_pixel_format][0]
+        parts.append(f"crops{list(arrays['crops'].shape)} {name}")
     return " | ".join(parts)
 
 

@@ -16,6 +16,13 @@ CAMERA_INFO = (
     "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n"
 )
 
+IMAGE = (
+    "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
+    "uint32 step\nuint8[] data\n"
+    + SEP + "MSG: std_msgs/Header\n" + HEADER
+    + SEP + "MSG: builtin_interfaces/Time\n" + TIME
+)
+
 DETECTION_2D_ARRAY = (
     "std_msgs/Header header\nDetection2D[] detections\n"
     + SEP + "MSG: std_msgs/Header\n" + HEADER
