@@ -8,6 +8,7 @@ use std::time::Duration;
 use crate::commands::replay::{ReplayOptions, replay_log};
 use crate::config::{Parameters, RosArgs, parse_calibration, parse_params_file, split_ros_args};
 use crate::encoding::encode_sparse;
+use crate::encoding::{Interpolation, Outside};
 use crate::geometry::{CameraModel, LensMode, PixelBox};
 use crate::io::mcap::InputLog;
 use crate::msgs;
@@ -15,7 +16,7 @@ use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::Pipeline;
+use crate::pipeline::{CropFormat, Pipeline};
 
 /// Every input type's CDR decoder, then the bytes as each input of a pipeline with crops on.
 pub fn cdr_inputs(data: &[u8]) {
@@ -24,10 +25,20 @@ pub fn cdr_inputs(data: &[u8]) {
     let _ = msgs::decode::<Image>(data);
     let _ = msgs::decode::<RoiEncodingArray>(data);
     let _ = msgs::decode::<DiagnosticArray>(data);
+    // The first byte picks the crop filter, the region's outside rule and the crop format,
+    // so every crop path sees hostile boxes and images.
+    let pick = usize::from(data.first().copied().unwrap_or(0));
     let params = Parameters {
         crops_enabled: true,
         crops_height: 8,
         crops_width: 8,
+        crops_interpolation: [
+            Interpolation::Bilinear,
+            Interpolation::Bicubic,
+            Interpolation::Area,
+        ][pick % 3],
+        roi_outside: [Outside::Clip, Outside::Keep, Outside::Paper][pick / 3 % 3],
+        crops_format: [CropFormat::Image, CropFormat::Tensor][pick / 9 % 2],
         ..Parameters::default()
     };
     let mut p = Pipeline::new(&params.pipeline_config());

@@ -1,10 +1,11 @@
-//! Crops: bilinear samples at exactly the dense grid's points, in every supported encoding,
-//! with padded rows and big-endian mono16; unsupported encodings are diagnosed, encodings go on.
+//! Crops: bilinear, bicubic and area samples at exactly the dense grid's points, in every
+//! supported encoding, with padded rows and big-endian mono16, against f64 evaluations written
+//! here; unsupported encodings are diagnosed, encodings go on.
 
 mod common;
 
 use kpe_node::config::Parameters;
-use kpe_node::encoding::{Border, CropScratch, CropSource, DenseLayout, DenseShape};
+use kpe_node::encoding::{Border, CropScratch, CropSource, DenseLayout, DenseShape, Interpolation};
 use kpe_node::geometry::PixelBox;
 use kpe_node::msgs::sensor_msgs::Image;
 use kpe_node::pipeline::Pipeline;
@@ -76,10 +77,14 @@ fn affine_images_crop_exactly_at_the_grid_points() {
         ("mono16", 1, true, false),
         ("mono16", 1, true, true),
     ];
+    // Bilinear reproduces an affine image at its sample points. Keys' cubic with a = -0.75
+    // and the area filter's partial pixels are not exact on linear functions; the
+    // double-sum test below checks them.
     let b = PixelBox::from_corners(5.3, 4.7, 50.2, 40.9);
     let mut taps = CropScratch::default();
+    let filters = [Interpolation::Bilinear];
     for (enc, ch, wide, be) in cases {
-        for pad in [0, 5] {
+        for (pad, filter) in [0, 5].into_iter().flat_map(|p| filters.map(|f| (p, f))) {
             for align in [false, true] {
                 let img = image(enc, ch, wide, be, pad);
                 let src = CropSource::new(&img).expect("croppable");
@@ -90,7 +95,8 @@ fn affine_images_crop_exactly_at_the_grid_points() {
                     layout: DenseLayout::Chw,
                 };
                 let mut out = vec![0u8; src.crop_len(&shape)];
-                src.crop(&b, &shape, &mut out, &mut taps).expect("crop");
+                src.crop_with(&b, &shape, filter, Border::Replicate, &mut out, &mut taps)
+                    .expect("crop");
                 let bpp = if wide { 2 } else { ch };
                 for i in 0..7 {
                     for j in 0..9 {
@@ -113,7 +119,7 @@ fn affine_images_crop_exactly_at_the_grid_points() {
                             let want = affine(c, u, v, wide);
                             assert!(
                                 (got - want).abs() <= 0.5 + 1e-2,
-                                "{enc} be={be} pad={pad} align={align} ({i},{j}) c{c}: {got} vs {want}"
+                                "{filter:?} {enc} be={be} pad={pad} align={align} ({i},{j}) c{c}: {got} vs {want}"
                             );
                         }
                     }
@@ -323,4 +329,215 @@ fn unsupported_encoding_is_diagnosed_and_encodings_still_published() {
             .iter()
             .all(|r| r.crop.data.is_empty() && r.sparse.len() == 80 && r.dense.len() == 16 * 48)
     );
+}
+
+/// A small deterministic generator, so failures reproduce.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Keys' cubic kernel, a = -0.75, written here from its definition.
+fn keys(x: f64) -> f64 {
+    let (a, x) = (-0.75, x.abs());
+    if x <= 1.0 {
+        (a + 2.0) * x.powi(3) - (a + 3.0) * x * x + 1.0
+    } else if x < 2.0 {
+        a * x.powi(3) - 5.0 * a * x * x + 8.0 * a * x - 4.0 * a
+    } else {
+        0.0
+    }
+}
+
+/// The weights SPEC §3 gives source pixel `k` for a sample at `u` with footprint `s`.
+fn weight(filter: Interpolation, u: f64, s: f64, k: i64) -> f64 {
+    let k = k as f64;
+    match filter {
+        Interpolation::Bicubic if (k - u.floor()).abs() <= 2.0 && k - u.floor() >= -1.0 => {
+            keys(u - k)
+        }
+        Interpolation::Area if s > 1.0 => {
+            let len = (u + s / 2.0).min(k + 0.5) - (u - s / 2.0).max(k - 0.5);
+            len.max(0.0) / s
+        }
+        Interpolation::Bilinear | Interpolation::Area => (1.0 - (u - k).abs()).max(0.0),
+        Interpolation::Bicubic => 0.0,
+    }
+}
+
+/// The crop sample at `(u, v)` of one channel (`px(c, r)`, `None` outside the image) as a
+/// plain double sum over the image and the padding, clamped to `0..=max`.
+fn reference(
+    px: &dyn Fn(i64, i64) -> Option<f64>,
+    filter: Interpolation,
+    (u, v): (f64, f64),
+    (sx, sy): (f64, f64),
+    (pad, max): (f64, f64),
+) -> f64 {
+    let reach = |t: f64, s: f64| {
+        (
+            (t - s / 2.0 - 3.0).floor() as i64,
+            (t + s / 2.0 + 3.0).ceil() as i64,
+        )
+    };
+    let ((c0, c1), (r0, r1)) = (reach(u, sx), reach(v, sy));
+    let mut sum = 0.0;
+    for r in r0..=r1 {
+        let wr = weight(filter, v, sy, r);
+        if wr == 0.0 {
+            continue;
+        }
+        for c in c0..=c1 {
+            sum += wr * weight(filter, u, sx, c) * px(c, r).unwrap_or(pad);
+        }
+    }
+    sum.clamp(0.0, max)
+}
+
+/// A random image of `encoding` (`channels`, 8- or 16-bit little endian), `w` x `h`.
+fn random_image(
+    encoding: &str,
+    channels: usize,
+    wide: bool,
+    (w, h): (u32, u32),
+    rng: &mut Lcg,
+) -> Image {
+    let bpp = if wide { 2 } else { channels };
+    let data = (0..w as usize * h as usize * bpp)
+        .map(|_| (rng.next() * 256.0) as u8)
+        .collect();
+    Image {
+        height: h,
+        width: w,
+        encoding: encoding.into(),
+        step: w * bpp as u32,
+        data,
+        ..Image::default()
+    }
+}
+
+#[test]
+fn bicubic_and_area_match_an_f64_double_sum_with_either_border() {
+    let (w, h) = (37i64, 29i64);
+    let mut rng = Lcg(7);
+    let mut scratch = CropScratch::default();
+    let mut checked = 0;
+    for (enc, ch, wide) in [
+        ("mono8", 1, false),
+        ("rgb8", 3, false),
+        ("bgra8", 4, false),
+        ("mono16", 1, true),
+    ] {
+        let img = random_image(enc, ch, wide, (w as u32, h as u32), &mut rng);
+        let src = CropSource::new(&img).expect("croppable");
+        let bpp = if wide { 2 } else { ch };
+        let value = |at: usize| {
+            if wide {
+                f64::from(u16::from_le_bytes([img.data[at], img.data[at + 1]]))
+            } else {
+                f64::from(img.data[at])
+            }
+        };
+        for case in 0..120 {
+            let filter = [Interpolation::Bicubic, Interpolation::Area][case % 2];
+            let constant = case % 4 >= 2;
+            let (cx, cy) = (
+                rng.next() * 1.6 * w as f64 - 0.3 * w as f64,
+                rng.next() * 1.6 * h as f64 - 0.3 * h as f64,
+            );
+            let (bw, bh) = (1.0 + rng.next() * 60.0, 1.0 + rng.next() * 50.0);
+            let b =
+                PixelBox::from_corners(cx - bw / 2.0, cy - bh / 2.0, cx + bw / 2.0, cy + bh / 2.0);
+            let shape = DenseShape {
+                height: 1 + (rng.next() * 20.0) as u32,
+                width: 1 + (rng.next() * 20.0) as u32,
+                align_corners: false,
+                layout: DenseLayout::Chw,
+            };
+            let max = if wide { 65535.0 } else { 255.0 };
+            let pad = (rng.next() * 256.0).floor();
+            let border = if constant {
+                Border::Constant(pad as u16)
+            } else {
+                Border::Replicate
+            };
+            let mut out = vec![0u8; src.crop_len(&shape)];
+            src.crop_with(&b, &shape, filter, border, &mut out, &mut scratch)
+                .expect("crop");
+            let (sx, sy) = (bw / f64::from(shape.width), bh / f64::from(shape.height));
+            for c in 0..ch {
+                // Replicate: a tap outside reads the nearest pixel; constant: the pad value.
+                let px = |x: i64, y: i64| {
+                    let inside = (0..w).contains(&x) && (0..h).contains(&y);
+                    if constant && !inside {
+                        return None;
+                    }
+                    let (x, y) = (x.clamp(0, w - 1), y.clamp(0, h - 1));
+                    Some(value((y * w + x) as usize * bpp + c))
+                };
+                for i in 0..shape.height {
+                    for j in 0..shape.width {
+                        let uv = (
+                            pos(b.x_min, b.x_max, shape.width, j, false),
+                            pos(b.y_min, b.y_max, shape.height, i, false),
+                        );
+                        let want = reference(&px, filter, uv, (sx, sy), (pad, max));
+                        let at = (i * shape.width + j) as usize * bpp;
+                        let got = if wide {
+                            f64::from(u16::from_le_bytes([out[at], out[at + 1]]))
+                        } else {
+                            f64::from(out[at + c])
+                        };
+                        // 16-bit sums of f32 products: a few hundredths of a level.
+                        let tol = if wide { 0.5 + 0.05 } else { 0.5 + 1e-3 };
+                        assert!(
+                            (got - want).abs() <= tol,
+                            "{enc} case {case} {filter:?} {border:?} {b:?} {shape:?} ({i},{j}) c{c}: {got} vs {want}"
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 40_000, "{checked}");
+}
+
+#[test]
+fn a_hostile_region_costs_taps_for_the_image_not_the_box() {
+    let img = image("rgb8", 3, false, false, 0);
+    let src = CropSource::new(&img).expect("croppable");
+    let mut scratch = CropScratch::default();
+    let shape = DenseShape {
+        height: 224,
+        width: 224,
+        align_corners: false,
+        layout: DenseLayout::Chw,
+    };
+    let mut out = vec![0u8; src.crop_len(&shape)];
+    // A region of 2e12 x 2e12 pixels (roi.outside: keep), shrunk to 224 x 224 by the
+    // area filter: the image is a speck in one output pixel, the rest is padding.
+    let b = PixelBox::from_corners(-1e12, -1e12, 1e12, 1e12);
+    let start = std::time::Instant::now();
+    for filter in [Interpolation::Area, Interpolation::Bicubic] {
+        src.crop_with(
+            &b,
+            &shape,
+            filter,
+            Border::Constant(9),
+            &mut out,
+            &mut scratch,
+        )
+        .expect("crop");
+        assert!(out.iter().all(|&p| p == 9), "{filter:?}");
+    }
+    // Not a timing target: a loop over the box's 2e12 columns would never end.
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
 }
