@@ -5,7 +5,7 @@
 use kpe_node::encoding::simd;
 use kpe_node::encoding::{
     Border, CropScratch, CropSource, DenseEncoder, DenseLayout, DenseShape, EncodingKind,
-    EncodingParams, SparsePoints, encode_sparse_batch,
+    EncodingParams, Interpolation, SparsePoints, encode_sparse_batch,
 };
 use kpe_node::geometry::{CameraModel, LensMode, PixelBox};
 use kpe_node::msgs::sensor_msgs::{CameraInfo, Image};
@@ -212,18 +212,24 @@ fn crop_parity(compared: &mut usize) {
                     align_corners: align,
                     layout: DenseLayout::Chw,
                 };
-                for border in [Border::Replicate, Border::Constant(113)] {
+                let filters = [
+                    Interpolation::Bilinear,
+                    Interpolation::Bicubic,
+                    Interpolation::Area,
+                ];
+                let borders = [Border::Replicate, Border::Constant(113)];
+                for (border, filter) in borders.into_iter().flat_map(|b| filters.map(|f| (b, f))) {
                     let (x, y) = both(|| {
                         let mut out = vec![0u8; src.crop_len(&shape)];
                         let mut scratch = CropScratch::default();
-                        src.crop_with_border(&b, &shape, border, &mut out, &mut scratch)
+                        src.crop_with(&b, &shape, filter, border, &mut out, &mut scratch)
                             .expect("crop");
                         out
                     });
                     assert_eq!(x.len(), h as usize * w as usize * ch * bpc);
                     assert!(
                         x == y,
-                        "{enc} {h}x{w} {border:?} crop at {b:?}: AVX2 and portable differ"
+                        "{enc} {h}x{w} {border:?} {filter:?} crop at {b:?}: AVX2 and portable differ"
                     );
                     *compared += x.len();
                 }

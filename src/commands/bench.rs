@@ -92,6 +92,11 @@ struct Report {
     crops_bytes_per_s: f64,
     crops_memcpy_bytes_per_s: f64,
     crops_vs_memcpy: f64,
+    /// The same crops with `crops.interpolation: bicubic` and `area`.
+    crops_bicubic_bytes_per_s: f64,
+    crops_bicubic_vs_memcpy: f64,
+    crops_area_bytes_per_s: f64,
+    crops_area_vs_memcpy: f64,
 }
 
 #[derive(Serialize)]
@@ -152,9 +157,10 @@ fn grid(pin: &CameraModel, dist: &CameraModel, boxes: &[PixelBox], g: u32) -> Gr
     }
 }
 
-/// Crop throughput and memcpy over the same output size.
-fn crops_rate() -> anyhow::Result<(f64, f64)> {
-    use crate::encoding::{CropSource, DenseLayout, DenseShape};
+/// Crop throughput with each filter (bilinear, bicubic, area), and memcpy over the same
+/// output size.
+fn crops_rate() -> anyhow::Result<([f64; 3], f64)> {
+    use crate::encoding::{Border, CropSource, DenseLayout, DenseShape, Interpolation};
     use crate::msgs::sensor_msgs::Image;
     let (w, h) = (1920usize, 1080usize);
     let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
@@ -177,17 +183,28 @@ fn crops_rate() -> anyhow::Result<(f64, f64)> {
     let n = src.crop_len(&shape);
     let mut out = vec![0u8; n * boxes.len()];
     let mut scratch = crate::encoding::CropScratch::default();
-    let rate = best_rate(REPS, MIN_TIME, || {
-        for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(n)) {
-            if src.crop(b, &shape, chunk, &mut scratch).is_err() {
-                return 0;
+    let filters = [
+        Interpolation::Bilinear,
+        Interpolation::Bicubic,
+        Interpolation::Area,
+    ];
+    let rates = filters.map(|filter| {
+        best_rate(REPS, MIN_TIME, || {
+            for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(n)) {
+                let border = Border::Replicate;
+                if src
+                    .crop_with(b, &shape, filter, border, chunk, &mut scratch)
+                    .is_err()
+                {
+                    return 0;
+                }
             }
-        }
-        black_box(&mut out);
-        out.len() as u64
+            black_box(&mut out);
+            out.len() as u64
+        })
     });
     let copy = memcpy_rate(out.len() / 4);
-    Ok((rate, copy))
+    Ok((rates, copy))
 }
 
 /// A 190-degree equidistant fisheye on 1280 x 1024: 95 degrees off axis at the side edges.
@@ -279,7 +296,7 @@ fn measure() -> anyhow::Result<Report> {
         .map(|g| grid(&pin, &dist, frame, *g))
         .collect();
     let g32 = &grids[0];
-    let (crops_bytes_per_s, crops_memcpy_bytes_per_s) = crops_rate()?;
+    let ([crops_bytes_per_s, bicubic, area], crops_memcpy_bytes_per_s) = crops_rate()?;
     Ok(Report {
         sparse_ns_per_roi: sparse_ns_per_roi(&pin, &boxes),
         sparse_plumb_bob_ns_per_roi: sparse_ns_per_roi(&dist, &boxes),
@@ -296,6 +313,10 @@ fn measure() -> anyhow::Result<Report> {
         crops_bytes_per_s,
         crops_memcpy_bytes_per_s,
         crops_vs_memcpy: crops_bytes_per_s / crops_memcpy_bytes_per_s,
+        crops_bicubic_bytes_per_s: bicubic,
+        crops_bicubic_vs_memcpy: bicubic / crops_memcpy_bytes_per_s,
+        crops_area_bytes_per_s: area,
+        crops_area_vs_memcpy: area / crops_memcpy_bytes_per_s,
         grids,
     })
 }
@@ -331,10 +352,14 @@ pub fn run(json: bool) -> CmdResult {
             );
         }
         println!(
-            "crops 32 x 224x224 rgb8 from 1920x1080: {:6.2} GB/s ({:.2}x memcpy of {:6.2} GB/s)",
+            "crops 32 x 224x224 rgb8 from 1920x1080: bilinear {:6.2} GB/s ({:.2}x memcpy of {:6.2} GB/s), bicubic {:.2} GB/s ({:.2}x), area {:.2} GB/s ({:.2}x)",
             report.crops_bytes_per_s / 1e9,
             report.crops_vs_memcpy,
-            report.crops_memcpy_bytes_per_s / 1e9
+            report.crops_memcpy_bytes_per_s / 1e9,
+            report.crops_bicubic_bytes_per_s / 1e9,
+            report.crops_bicubic_vs_memcpy,
+            report.crops_area_bytes_per_s / 1e9,
+            report.crops_area_vs_memcpy,
         );
     }
     Ok(())

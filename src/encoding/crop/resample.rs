@@ -51,6 +51,14 @@ pub(super) struct AxisTaps {
     start: Vec<usize>,
     index: Vec<usize>,
     weight: Vec<f32>,
+    /// The largest index after [`Self::relative`].
+    max_index: usize,
+    /// The taps again with the same count `k` for every sample (short ones padded with
+    /// zero weights, which add exactly nothing), when that costs little: the horizontal
+    /// pass then runs without per-sample bookkeeping.
+    uniform: Option<usize>,
+    flat_index: Vec<usize>,
+    flat_weight: Vec<f32>,
 }
 
 /// What one axis of a crop is: the region's extent, the output count, the source size.
@@ -138,12 +146,22 @@ impl AxisTaps {
         }
     }
 
+    #[inline(always)]
     fn taps(&self, i: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
-        let (s, e) = (self.start[i], self.start[i + 1]);
-        self.index[s..e]
-            .iter()
-            .copied()
-            .zip(self.weight[s..e].iter().copied())
+        let (index, weight) = self.slices(i);
+        index.iter().copied().zip(weight.iter().copied())
+    }
+
+    /// The indices and weights of output sample `i` (empty past the end).
+    #[inline(always)]
+    fn slices(&self, i: usize) -> (&[usize], &[f32]) {
+        let (Some(&s), Some(&e)) = (self.start.get(i), self.start.get(i + 1)) else {
+            return (&[], &[]);
+        };
+        match (self.index.get(s..e), self.weight.get(s..e)) {
+            (Some(k), Some(w)) => (k, w),
+            _ => (&[], &[]),
+        }
     }
 
     /// The first and last source pixel any tap reads (none if every tap is padding).
@@ -157,6 +175,36 @@ impl AxisTaps {
         for k in &mut self.index {
             *k = if *k == PAD { pad_at } else { (*k - lo) * ch };
         }
+        self.max_index = self.index.iter().copied().max().unwrap_or(0);
+        self.flatten();
+    }
+
+    /// Fills the uniform layout when padding adds at most a few times the taps.
+    fn flatten(&mut self) {
+        let n = self.start.len().saturating_sub(1);
+        let k = self
+            .start
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .max()
+            .unwrap_or(0);
+        self.uniform = None;
+        if k == 0 || n * k > 4 * self.index.len() + 1024 {
+            return;
+        }
+        self.flat_index.clear();
+        self.flat_weight.clear();
+        for i in 0..n {
+            let (index, weight) = self.slices(i);
+            let (index, weight) = (index.to_vec(), weight.to_vec());
+            self.flat_index.extend(&index);
+            self.flat_weight.extend(&weight);
+            for _ in index.len()..k {
+                self.flat_index.push(index.first().copied().unwrap_or(0));
+                self.flat_weight.push(0.0);
+            }
+        }
+        self.uniform = Some(k);
     }
 }
 
@@ -229,6 +277,9 @@ impl CropSource<'_> {
     ) {
         let bpp = self.format.bytes_per_pixel();
         let bytes = lo * bpp..(hi + 1) * bpp;
+        if self.format != PixelFormat::Mono16 && self.vertical_fused(rows, i, &bytes, dst) {
+            return;
+        }
         let mut first = true;
         for (r, w) in rows.taps(i) {
             let src = (r != PAD)
@@ -244,6 +295,58 @@ impl CropSource<'_> {
         }
         if first {
             dst.fill(pad);
+        }
+    }
+
+    /// The common 8-bit case of four (bicubic) or two taps, all inside the image, in one
+    /// pass: the same sums in the same order as tap-by-tap accumulation, so the bytes do not
+    /// depend on which path ran. False (nothing written) for any other case.
+    #[inline(always)]
+    fn vertical_fused(
+        &self,
+        rows: &AxisTaps,
+        i: usize,
+        bytes: &std::ops::Range<usize>,
+        dst: &mut [f32],
+    ) -> bool {
+        let (index, weight) = rows.slices(i);
+        let row = |r: usize| {
+            (r != PAD)
+                .then(|| self.data.get(r * self.step..))
+                .flatten()
+                .and_then(|s| s.get(bytes.clone()))
+        };
+        match (index, weight) {
+            (&[r0, r1, r2, r3], &[w0, w1, w2, w3]) => {
+                let (Some(a), Some(b), Some(c), Some(d)) = (row(r0), row(r1), row(r2), row(r3))
+                else {
+                    return false;
+                };
+                let n = dst
+                    .len()
+                    .min(a.len())
+                    .min(b.len())
+                    .min(c.len())
+                    .min(d.len());
+                let (a, b, c, d) = (&a[..n], &b[..n], &c[..n], &d[..n]);
+                for (k, o) in dst[..n].iter_mut().enumerate() {
+                    let s = w0 * f32::from(a[k]) + w1 * f32::from(b[k]);
+                    *o = (s + w2 * f32::from(c[k])) + w3 * f32::from(d[k]);
+                }
+                true
+            }
+            (&[r0, r1], &[w0, w1]) => {
+                let (Some(a), Some(b)) = (row(r0), row(r1)) else {
+                    return false;
+                };
+                let n = dst.len().min(a.len()).min(b.len());
+                let (a, b) = (&a[..n], &b[..n]);
+                for (k, o) in dst[..n].iter_mut().enumerate() {
+                    *o = w0 * f32::from(a[k]) + w1 * f32::from(b[k]);
+                }
+                true
+            }
+            _ => false,
         }
     }
 
@@ -313,31 +416,76 @@ fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8
 }
 
 /// The horizontal pass for 3- and 4-channel 8-bit formats: one pixel's channels as one
-/// 4-lane vector (SSE2, part of every x86-64). The same sums in the same order as
-/// [`horizontal_scalar`], so both give the same bytes; rounding to nearest even and
-/// saturation as [`round_bits`] after clamping.
+/// 4-lane vector (SSE2, part of every x86-64), four pixels at a time over the uniform taps
+/// so four independent sums hide the adds' latency. Each pixel's sum runs in the same order
+/// as in [`horizontal_scalar`] (a padded tap adds an exact zero), so both give the same
+/// bytes; rounding to nearest even and saturation as [`round_bits`] after clamping.
 #[inline(always)]
 fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
-        for (j, px) in out.chunks_exact_mut(C).enumerate() {
-            // SAFETY: each 4-float load is inside `row`, checked before it; SSE2 is part of
-            // the x86-64 baseline.
-            let bytes = unsafe {
-                let mut acc = _mm_setzero_ps();
-                for (k, w) in cols.taps(j) {
-                    if k + 4 > row.len() {
-                        continue; // cannot happen: the row carries four spare floats
-                    }
-                    let p = _mm_loadu_ps(row.as_ptr().add(k));
-                    acc = _mm_add_ps(acc, _mm_mul_ps(_mm_set1_ps(w), p));
+        let pixels = out.len() / C;
+        // Every 4-float load must lie inside the row: it carries four spare floats past the
+        // last index `relative` gives, so this holds by construction (checked per row).
+        let Some(k) = cols.uniform else {
+            return horizontal_scalar::<C>(row, cols, out);
+        };
+        if cols.max_index + 4 > row.len()
+            || cols.flat_index.len() < pixels * k
+            || cols.flat_weight.len() < pixels * k
+        {
+            return horizontal_scalar::<C>(row, cols, out);
+        }
+        let (base, idx, wts) = (
+            row.as_ptr(),
+            cols.flat_index.as_ptr(),
+            cols.flat_weight.as_ptr(),
+        );
+        // SAFETY (both closures and the loop): tap t of pixel j is at j * k + t < pixels * k,
+        // inside both flat vectors (checked above); every index + 4 <= row.len() (checked
+        // above); SSE2 is part of the x86-64 baseline.
+        let tap = |j: usize, t: usize| unsafe {
+            let at = j * k + t;
+            _mm_mul_ps(
+                _mm_set1_ps(*wts.add(at)),
+                _mm_loadu_ps(base.add(*idx.add(at))),
+            )
+        };
+        let bytes = |acc: __m128| unsafe {
+            let i = _mm_cvtps_epi32(acc);
+            let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
+            _mm_cvtsi128_si32(p).to_le_bytes()
+        };
+        // A 4-byte store where it fits (the next pixel overwrites the spare byte).
+        let mut store = |j: usize, b: [u8; 4]| {
+            let at = j * C;
+            match out.get_mut(at..at + 4) {
+                Some(dst) => dst.copy_from_slice(&b),
+                None => out[at..at + C].copy_from_slice(&b[..C]),
+            }
+        };
+        let mut j = 0;
+        while j + 4 <= pixels {
+            // SAFETY: as above.
+            let mut acc = unsafe { [_mm_setzero_ps(); 4] };
+            for t in 0..k {
+                for (q, a) in acc.iter_mut().enumerate() {
+                    *a = unsafe { _mm_add_ps(*a, tap(j + q, t)) };
                 }
-                let i = _mm_cvtps_epi32(acc);
-                let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
-                _mm_cvtsi128_si32(p).to_le_bytes()
-            };
-            px.copy_from_slice(&bytes[..C]);
+            }
+            for (q, a) in acc.into_iter().enumerate() {
+                store(j + q, bytes(a));
+            }
+            j += 4;
+        }
+        for j in j..pixels {
+            // SAFETY: as above.
+            let mut a = unsafe { _mm_setzero_ps() };
+            for t in 0..k {
+                a = unsafe { _mm_add_ps(a, tap(j, t)) };
+            }
+            store(j, bytes(a));
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -362,6 +510,24 @@ mod tests {
         for i in 0..n {
             let s: f32 = t.taps(i).map(|(_, w)| w).sum();
             assert!((s - 1.0).abs() < 1e-6, "sample {i}: {s}");
+        }
+    }
+
+    #[test]
+    fn the_vector_horizontal_pass_gives_the_scalar_bytes() {
+        let row: Vec<f32> = (0..400).map(|i| ((i * 37) % 301) as f32 - 20.0).collect();
+        for filter in [Interpolation::Bicubic, Interpolation::Area] {
+            for (lo, hi, n) in [(-3.0, 95.0, 33), (2.5, 40.0, 7), (-50.0, 150.0, 13)] {
+                let mut cols = AxisTaps::default();
+                cols.build(filter, &axis(lo, hi, n, 96), true);
+                let pad_at = 96 * 3;
+                cols.relative(0, 3, pad_at);
+                let (mut a, mut b) = (vec![0u8; n as usize * 3], vec![0u8; n as usize * 3]);
+                horizontal_x4::<3>(&row, &cols, &mut a);
+                horizontal_scalar::<3>(&row, &cols, &mut b);
+                assert_eq!(a, b, "{filter:?} {lo}..{hi} x{n}");
+                assert!(cols.uniform.is_some());
+            }
         }
     }
 
