@@ -36,6 +36,16 @@ fn application_files_configure_what_their_application_needs() {
     let arctic = load(&config("params/arctic_egocentric.yaml"), "kpe_encoder");
     assert!(arctic.mode.sparse() && arctic.crops_enabled && arctic.transport_iceoryx2);
     assert_eq!((arctic.crops_height, arctic.crops_width), (224, 224));
+    // The paper's recipe: square x 1.5, padded crop, clipped encodings, bicubic, ImageNet.
+    use kpe_node::encoding::{Aspect, Interpolation, Outside};
+    assert_eq!(
+        (arctic.roi_aspect, arctic.roi_scale, arctic.roi_outside),
+        (Aspect::Square, 1.5, Outside::Paper)
+    );
+    assert_eq!(arctic.crops_interpolation, Interpolation::Bicubic);
+    assert_eq!(arctic.crops_format, kpe_node::pipeline::CropFormat::Tensor);
+    assert_eq!(arctic.crops_mean, [0.485, 0.456, 0.406]);
+    assert_eq!(arctic.crops_std, [0.229, 0.224, 0.225]);
 
     // Through the command line as the launch files pass them.
     let (code, out, err) = common::kpe(&[

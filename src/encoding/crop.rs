@@ -1,10 +1,11 @@
-//! Resized crops: the image sampled bilinearly at exactly the dense grid's points (SPEC §3),
-//! so crop pixel (i, j) and dense sample (i, j) are the same point of the image.
+//! Resized crops: the image sampled at exactly the dense grid's points (SPEC §3), so crop
+//! pixel (i, j) and dense sample (i, j) are the same point of the image.
 //!
-//! Pixel centres are at integer coordinates (ROS/OpenCV), so the value at `(u, v)` blends the
-//! four pixels around it; coordinates outside the image clamp to the border pixels.
-//! Integer channels round to nearest. Written by hand: no image crate resizes at arbitrary
-//! sample points into a caller's buffer.
+//! Pixel centres are at integer coordinates (ROS/OpenCV). This file holds the bilinear
+//! kernel (the value at `(u, v)` blends the four pixels around it); `crop/resample.rs` holds
+//! bicubic and area. Taps outside the image read the border pixel or the pad value
+//! ([`Border`]); integer channels round to nearest. Written by hand: no image crate resizes
+//! at arbitrary sample points into a caller's buffer with OpenCV's border rules.
 
 mod resample;
 
