@@ -194,13 +194,17 @@ impl AxisTaps {
         }
         self.flat_index.clear();
         self.flat_weight.clear();
-        for i in 0..n {
-            let (index, weight) = self.slices(i);
-            let (index, weight) = (index.to_vec(), weight.to_vec());
-            self.flat_index.extend(&index);
-            self.flat_weight.extend(&weight);
+        for w in self.start.windows(2) {
+            let (Some(index), Some(weight)) =
+                (self.index.get(w[0]..w[1]), self.weight.get(w[0]..w[1]))
+            else {
+                return;
+            };
+            self.flat_index.extend_from_slice(index);
+            self.flat_weight.extend_from_slice(weight);
+            let filler = index.first().copied().unwrap_or(0);
             for _ in index.len()..k {
-                self.flat_index.push(index.first().copied().unwrap_or(0));
+                self.flat_index.push(filler);
                 self.flat_weight.push(0.0);
             }
         }
@@ -208,17 +212,33 @@ impl AxisTaps {
     }
 }
 
+/// Horizontally resampled source rows kept for the output rows that share them (a
+/// bicubic output row reads four, an area row as many as its footprint covers).
+const SLOTS: usize = 8;
+const EMPTY: usize = usize::MAX;
+
 /// Reusable scratch space of the resampler.
 #[derive(Debug, Clone, Default)]
 pub(super) struct ResampleScratch {
     rows: AxisTaps,
     cols: AxisTaps,
-    row: Vec<f32>,
+    /// One source row's columns as floats, one pixel of padding, four spare floats.
+    source: Vec<f32>,
+    /// `SLOTS` resampled rows of `out_len + 4` floats; `tags` says which source row each
+    /// holds.
+    cache: Vec<f32>,
+    tags: [usize; SLOTS],
+    /// The output row being summed.
+    acc: Vec<f32>,
+    /// The first and last source column the crop reads.
+    span: (usize, usize),
 }
 
 impl CropSource<'_> {
     /// The crop of `b` on `shape` with `filter` (bicubic or area) into `out`, which the
-    /// caller checked holds one crop.
+    /// caller checked holds one crop. Horizontal pass first: each source row the crop reads
+    /// is resampled to the crop's width once, then each output row sums its rows' results
+    /// (contiguous, vectorised), rounds and saturates.
     #[inline(always)]
     pub(super) fn resample(
         &self,
@@ -230,7 +250,6 @@ impl CropSource<'_> {
         s: &mut ResampleScratch,
     ) {
         let pad = self.pad(border);
-        let constant = pad.is_some();
         let axis = |lo, hi, n_out, n_src| Axis {
             lo,
             hi,
@@ -238,170 +257,167 @@ impl CropSource<'_> {
             align_corners: shape.align_corners,
             n_src,
         };
-        s.rows.build(
-            filter,
-            &axis(b.y_min, b.y_max, shape.height, self.height),
-            constant,
+        let (rows_axis, cols_axis) = (
+            axis(b.y_min, b.y_max, shape.height, self.height),
+            axis(b.x_min, b.x_max, shape.width, self.width),
         );
-        s.cols.build(
-            filter,
-            &axis(b.x_min, b.x_max, shape.width, self.width),
-            constant,
-        );
+        s.rows.build(filter, &rows_axis, pad.is_some());
+        s.cols.build(filter, &cols_axis, pad.is_some());
         let ch = self.format.channels();
         let (lo, hi) = s.cols.span().unwrap_or((0, 0));
+        s.span = (lo, hi);
         let span = (hi - lo + 1) * ch;
         s.cols.relative(lo, ch, span);
-        // The columns, one pixel of padding, and four spare floats for 4-lane loads.
-        s.row.clear();
-        s.row.resize(span + ch + 4, 0.0);
         let pad = pad.unwrap_or(0.0);
-        let bpp = self.format.bytes_per_pixel();
-        let row_bytes = shape.width as usize * bpp;
+        s.source.clear();
+        s.source.resize(span + ch + 4, 0.0);
+        s.source[span..span + ch].fill(pad);
+        let out_len = shape.width as usize * ch;
+        let stride = out_len + 4;
+        s.cache.clear();
+        s.cache.resize(SLOTS * stride, 0.0);
+        s.tags = [EMPTY; SLOTS];
+        s.acc.clear();
+        s.acc.resize(out_len, 0.0);
+        let row_bytes = shape.width as usize * self.format.bytes_per_pixel();
+        // Out of `s` while its taps are read, so the rest of `s` can be written.
+        let rows = std::mem::take(&mut s.rows);
         for (i, out_row) in out.chunks_exact_mut(row_bytes).enumerate() {
-            self.vertical(&s.rows, i, (lo, hi), pad, &mut s.row[..span]);
-            s.row[span..span + ch].fill(pad);
-            self.horizontal(&s.row, &s.cols, out_row);
+            let (index, weight) = rows.slices(i);
+            for &r in index {
+                let slot = r % SLOTS;
+                if r != PAD && s.tags[slot] != r {
+                    let h = &mut s.cache[slot * stride..(slot + 1) * stride];
+                    self.load_row(r, (lo, hi), &mut s.source[..span]);
+                    horizontal(ch, &s.source, &s.cols, h);
+                    s.tags[slot] = r;
+                }
+            }
+            // Four rows all held at once (bicubic inside the image): one fused pass.
+            let fused = match (index, weight) {
+                (&[r0, r1, r2, r3], &[w0, w1, w2, w3])
+                    if self.format != PixelFormat::Mono16
+                        && [r0, r1, r2, r3]
+                            .iter()
+                            .all(|&r| r != PAD && s.tags[r % SLOTS] == r) =>
+                {
+                    let row = |r: usize| &s.cache[(r % SLOTS) * stride..][..out_len];
+                    let (a, b, c, d) = (row(r0), row(r1), row(r2), row(r3));
+                    for (k, o) in out_row.iter_mut().enumerate().take(out_len) {
+                        let v = ((w0 * a[k] + w1 * b[k]) + w2 * c[k]) + w3 * d[k];
+                        *o = round_bits(v.clamp(0.0, 255.0)) as u8;
+                    }
+                    true
+                }
+                _ => false,
+            };
+            if !fused {
+                self.sum_rows(index, weight, (pad, stride), s, out_row);
+            }
         }
+        s.rows = rows;
     }
 
-    /// Output row `i`'s source rows blended over columns `lo..=hi` into `dst`.
+    /// An output row from its taps one at a time (padding, repeated or evicted rows).
     #[inline(always)]
-    fn vertical(
+    fn sum_rows(
         &self,
-        rows: &AxisTaps,
-        i: usize,
-        (lo, hi): (usize, usize),
-        pad: f32,
-        dst: &mut [f32],
+        index: &[usize],
+        weight: &[f32],
+        (pad, stride): (f32, usize),
+        s: &mut ResampleScratch,
+        out_row: &mut [u8],
     ) {
+        let out_len = s.acc.len();
+        let ch = self.format.channels();
+        s.acc.fill(0.0);
+        for (&r, &w) in index.iter().zip(weight) {
+            if r == PAD {
+                s.acc.iter_mut().for_each(|a| *a += w * pad);
+                continue;
+            }
+            let slot = r % SLOTS;
+            let h = &mut s.cache[slot * stride..(slot + 1) * stride];
+            if s.tags[slot] != r {
+                // Only when an area footprint spans more rows than there are slots.
+                let n = s.source.len().saturating_sub(ch + 4);
+                if let Some(src) = s.source.get_mut(..n) {
+                    let (lo, hi) = s.span;
+                    self.load_row(r, (lo, hi), src);
+                }
+                horizontal(ch, &s.source, &s.cols, h);
+                s.tags[slot] = r;
+            }
+            for (a, v) in s.acc.iter_mut().zip(&h[..out_len]) {
+                *a += w * v;
+            }
+        }
+        self.write_row(&s.acc, out_row);
+    }
+
+    /// Source row `r`'s columns `lo..=hi` as floats, one per channel.
+    #[inline(always)]
+    fn load_row(&self, r: usize, (lo, hi): (usize, usize), dst: &mut [f32]) {
         let bpp = self.format.bytes_per_pixel();
-        let bytes = lo * bpp..(hi + 1) * bpp;
-        if self.format != PixelFormat::Mono16 && self.vertical_fused(rows, i, &bytes, dst) {
-            return;
-        }
-        let mut first = true;
-        for (r, w) in rows.taps(i) {
-            let src = (r != PAD)
-                .then(|| self.data.get(r * self.step..))
-                .flatten()
-                .and_then(|row| row.get(bytes.clone()));
-            match src {
-                Some(src) => self.accumulate(src, w, first, dst),
-                None if first => dst.fill(w * pad),
-                None => dst.iter_mut().for_each(|d| *d += w * pad),
-            }
-            first = false;
-        }
-        if first {
-            dst.fill(pad);
-        }
-    }
-
-    /// The common 8-bit case of four (bicubic) or two taps, all inside the image, in one
-    /// pass: the same sums in the same order as tap-by-tap accumulation, so the bytes do not
-    /// depend on which path ran. False (nothing written) for any other case.
-    #[inline(always)]
-    fn vertical_fused(
-        &self,
-        rows: &AxisTaps,
-        i: usize,
-        bytes: &std::ops::Range<usize>,
-        dst: &mut [f32],
-    ) -> bool {
-        let (index, weight) = rows.slices(i);
-        let row = |r: usize| {
-            (r != PAD)
-                .then(|| self.data.get(r * self.step..))
-                .flatten()
-                .and_then(|s| s.get(bytes.clone()))
+        let Some(src) = self
+            .data
+            .get(r * self.step..)
+            .and_then(|row| row.get(lo * bpp..(hi + 1) * bpp))
+        else {
+            return; // unreachable after CropSource::new's checks
         };
-        match (index, weight) {
-            (&[r0, r1, r2, r3], &[w0, w1, w2, w3]) => {
-                let (Some(a), Some(b), Some(c), Some(d)) = (row(r0), row(r1), row(r2), row(r3))
-                else {
-                    return false;
-                };
-                let n = dst
-                    .len()
-                    .min(a.len())
-                    .min(b.len())
-                    .min(c.len())
-                    .min(d.len());
-                let (a, b, c, d) = (&a[..n], &b[..n], &c[..n], &d[..n]);
-                for (k, o) in dst[..n].iter_mut().enumerate() {
-                    let s = w0 * f32::from(a[k]) + w1 * f32::from(b[k]);
-                    *o = (s + w2 * f32::from(c[k])) + w3 * f32::from(d[k]);
-                }
-                true
-            }
-            (&[r0, r1], &[w0, w1]) => {
-                let (Some(a), Some(b)) = (row(r0), row(r1)) else {
-                    return false;
-                };
-                let n = dst.len().min(a.len()).min(b.len());
-                let (a, b) = (&a[..n], &b[..n]);
-                for (k, o) in dst[..n].iter_mut().enumerate() {
-                    *o = w0 * f32::from(a[k]) + w1 * f32::from(b[k]);
-                }
-                true
-            }
-            _ => false,
-        }
-    }
-
-    /// `dst = w * src` (first tap) or `dst += w * src`, one float per channel.
-    #[inline(always)]
-    fn accumulate(&self, src: &[u8], w: f32, first: bool, dst: &mut [f32]) {
         if self.format == PixelFormat::Mono16 {
             let be = self.big_endian;
             for (d, p) in dst.iter_mut().zip(src.chunks_exact(2)) {
-                let v = f32::from(if be {
+                *d = f32::from(if be {
                     u16::from_be_bytes([p[0], p[1]])
                 } else {
                     u16::from_le_bytes([p[0], p[1]])
                 });
-                *d = if first { w * v } else { *d + w * v };
-            }
-        } else if first {
-            for (d, v) in dst.iter_mut().zip(src) {
-                *d = w * f32::from(*v);
             }
         } else {
             for (d, v) in dst.iter_mut().zip(src) {
-                *d += w * f32::from(*v);
+                *d = f32::from(*v);
             }
         }
     }
 
-    /// The blended row sampled at the column taps, rounded and saturated, into `out_row`.
+    /// One summed output row, rounded to nearest even and saturated, as pixels.
     #[inline(always)]
-    fn horizontal(&self, row: &[f32], cols: &AxisTaps, out_row: &mut [u8]) {
-        match self.format {
-            PixelFormat::Mono8 => horizontal_scalar::<1>(row, cols, out_row),
-            PixelFormat::Rgb8 | PixelFormat::Bgr8 => horizontal_x4::<3>(row, cols, out_row),
-            PixelFormat::Rgba8 | PixelFormat::Bgra8 => horizontal_x4::<4>(row, cols, out_row),
-            PixelFormat::Mono16 => {
-                for (j, px) in out_row.chunks_exact_mut(2).enumerate() {
-                    let v = cols.taps(j).fold(0.0f32, |acc, (k, w)| {
-                        acc + w * row.get(k).copied().unwrap_or(0.0)
-                    });
-                    let v = round_bits(v.clamp(0.0, 65535.0)) as u16;
-                    px.copy_from_slice(&if self.big_endian {
-                        v.to_be_bytes()
-                    } else {
-                        v.to_le_bytes()
-                    });
-                }
+    fn write_row(&self, acc: &[f32], out_row: &mut [u8]) {
+        if self.format == PixelFormat::Mono16 {
+            for (px, v) in out_row.chunks_exact_mut(2).zip(acc) {
+                let v = round_bits(v.clamp(0.0, 65535.0)) as u16;
+                px.copy_from_slice(&if self.big_endian {
+                    v.to_be_bytes()
+                } else {
+                    v.to_le_bytes()
+                });
+            }
+        } else {
+            for (o, v) in out_row.iter_mut().zip(acc) {
+                *o = round_bits(v.clamp(0.0, 255.0)) as u8;
             }
         }
     }
 }
 
-/// The horizontal pass for 8-bit formats with `C` channels, one channel at a time.
+/// A source row (floats, padding pixel at its end) sampled at the column taps into `out`
+/// (`width * ch` floats and four spare).
 #[inline(always)]
-fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
-    for (j, px) in out.chunks_exact_mut(C).enumerate() {
+fn horizontal(ch: usize, row: &[f32], cols: &AxisTaps, out: &mut [f32]) {
+    match ch {
+        3 => horizontal_x4::<3>(row, cols, out),
+        4 => horizontal_x4::<4>(row, cols, out),
+        _ => horizontal_scalar::<1>(row, cols, out),
+    }
+}
+
+/// The horizontal pass, one channel at a time (any layout of taps).
+#[inline(always)]
+fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [f32]) {
+    let pixels = cols.start.len().saturating_sub(1);
+    for (j, px) in out.chunks_exact_mut(C).enumerate().take(pixels) {
         let mut acc = [0.0f32; C];
         for (k, w) in cols.taps(j) {
             let Some(p) = row.get(k..k + C) else { continue };
@@ -409,31 +425,30 @@ fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8
                 acc[c] += w * p[c];
             }
         }
-        for c in 0..C {
-            px[c] = round_bits(acc[c].clamp(0.0, 255.0)) as u8;
-        }
+        px.copy_from_slice(&acc);
     }
 }
 
-/// The horizontal pass for 3- and 4-channel 8-bit formats: one pixel's channels as one
-/// 4-lane vector (SSE2, part of every x86-64), four pixels at a time over the uniform taps
-/// so four independent sums hide the adds' latency. Each pixel's sum runs in the same order
-/// as in [`horizontal_scalar`] (a padded tap adds an exact zero), so both give the same
-/// bytes; rounding to nearest even and saturation as [`round_bits`] after clamping.
+/// The horizontal pass for 3- and 4-channel pixels: one pixel's channels as one 4-lane
+/// vector (SSE2, part of every x86-64), four pixels at a time over the uniform taps so four
+/// independent sums hide the adds' latency. Each pixel's sum runs in the same order as in
+/// [`horizontal_scalar`] (a padded tap adds an exact zero), so both give the same floats.
 #[inline(always)]
-fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
+fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
-        let pixels = out.len() / C;
-        // Every 4-float load must lie inside the row: it carries four spare floats past the
-        // last index `relative` gives, so this holds by construction (checked per row).
+        let pixels = cols.start.len().saturating_sub(1);
+        // Every 4-float load lies inside the row (it carries four spare floats past the
+        // last index `relative` gives) and every 4-float store inside `out` (four spare):
+        // true by construction, checked here once per row rather than per tap.
         let Some(k) = cols.uniform else {
             return horizontal_scalar::<C>(row, cols, out);
         };
         if cols.max_index + 4 > row.len()
             || cols.flat_index.len() < pixels * k
             || cols.flat_weight.len() < pixels * k
+            || pixels * C + 4 > out.len()
         {
             return horizontal_scalar::<C>(row, cols, out);
         }
@@ -442,9 +457,10 @@ fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
             cols.flat_index.as_ptr(),
             cols.flat_weight.as_ptr(),
         );
-        // SAFETY (both closures and the loop): tap t of pixel j is at j * k + t < pixels * k,
-        // inside both flat vectors (checked above); every index + 4 <= row.len() (checked
-        // above); SSE2 is part of the x86-64 baseline.
+        let dst = out.as_mut_ptr();
+        // SAFETY (closures and loops): tap t of pixel j is at j * k + t < pixels * k, inside
+        // both flat vectors; loads and stores are inside `row` and `out` (checked above);
+        // SSE2 is part of the x86-64 baseline.
         let tap = |j: usize, t: usize| unsafe {
             let at = j * k + t;
             _mm_mul_ps(
@@ -452,22 +468,10 @@ fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
                 _mm_loadu_ps(base.add(*idx.add(at))),
             )
         };
-        let bytes = |acc: __m128| unsafe {
-            let i = _mm_cvtps_epi32(acc);
-            let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
-            _mm_cvtsi128_si32(p).to_le_bytes()
-        };
-        // A 4-byte store where it fits (the next pixel overwrites the spare byte).
-        let mut store = |j: usize, b: [u8; 4]| {
-            let at = j * C;
-            match out.get_mut(at..at + 4) {
-                Some(dst) => dst.copy_from_slice(&b),
-                None => out[at..at + C].copy_from_slice(&b[..C]),
-            }
-        };
+        // Pixel j's four lanes; the next pixel overwrites the spare one.
+        let store = |j: usize, v: __m128| unsafe { _mm_storeu_ps(dst.add(j * C), v) };
         let mut j = 0;
         while j + 4 <= pixels {
-            // SAFETY: as above.
             let mut acc = unsafe { [_mm_setzero_ps(); 4] };
             for t in 0..k {
                 for (q, a) in acc.iter_mut().enumerate() {
@@ -475,17 +479,16 @@ fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [u8]) {
                 }
             }
             for (q, a) in acc.into_iter().enumerate() {
-                store(j + q, bytes(a));
+                store(j + q, a);
             }
             j += 4;
         }
         for j in j..pixels {
-            // SAFETY: as above.
             let mut a = unsafe { _mm_setzero_ps() };
             for t in 0..k {
                 a = unsafe { _mm_add_ps(a, tap(j, t)) };
             }
-            store(j, bytes(a));
+            store(j, a);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -522,9 +525,14 @@ mod tests {
                 cols.build(filter, &axis(lo, hi, n, 96), true);
                 let pad_at = 96 * 3;
                 cols.relative(0, 3, pad_at);
-                let (mut a, mut b) = (vec![0u8; n as usize * 3], vec![0u8; n as usize * 3]);
+                let (mut a, mut b) = (
+                    vec![0f32; n as usize * 3 + 4],
+                    vec![0f32; n as usize * 3 + 4],
+                );
                 horizontal_x4::<3>(&row, &cols, &mut a);
                 horizontal_scalar::<3>(&row, &cols, &mut b);
+                a.truncate(n as usize * 3);
+                b.truncate(n as usize * 3);
                 assert_eq!(a, b, "{filter:?} {lo}..{hi} x{n}");
                 assert!(cols.uniform.is_some());
             }
