@@ -204,7 +204,7 @@ fn print_sample(log: &InputLog) {
     );
     let Some(r) = a.rois.first() else { return };
     println!(
-        "  roi {:?}: box [{:.2}, {:.2}, {:.2}, {:.2}] clipped {} angles {:?}",
+        "  roi {:?}: region [{:.2}, {:.2}, {:.2}, {:.2}] clipped {} angles {:?}",
         r.id, r.x_min, r.y_min, r.x_max, r.y_max, r.clipped, r.angles
     );
     let head: Vec<f32> = r.sparse.iter().take(8).copied().collect();
