@@ -14,9 +14,10 @@ timeout 120 "$PY" "$peers/check_shm.py" "$DIR/in.mcap" "$svc" 4 2 2 30 >"$DIR/sh
 shm=$!
 # The shared-memory subscriber says "ready" once it holds the service.
 for _ in $(seq 1 300); do grep -q ready "$DIR/shm.out" 2>/dev/null && break; sleep 0.1; done
-# --delay 4: with 2 s, the first camera info missed the listener in about half the runs
-# (discovery between the replay's new participant and Cyclone took longer; see issue 18).
-"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 4 \
+# --delay 8: with 2 s, the first camera info missed the listener in about half the runs, and
+# once with 4 s while the other test binaries loaded both cores (discovery between the
+# replay's new participant and Cyclone took longer; see issue 18).
+"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 8 \
   --ros-args -p iceoryx2.service:="$svc" -p iceoryx2.buffer_size:=64 \
   -p mode:=both -p dense.height:=2 -p dense.width:=2
 rrc=$?
