@@ -174,7 +174,8 @@ fn usage(message: &str) -> Failure {
 }
 
 fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
-    let p = config::resolve_parameters(ros, &cli.params_file).map_err(Failure::usage)?;
+    let base = config::Parameters::replay_defaults();
+    let p = config::resolve_parameters_over(base, ros, &cli.params_file).map_err(Failure::usage)?;
     let ReplayArgs {
         input,
         out,

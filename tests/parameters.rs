@@ -171,7 +171,12 @@ fn defaults_are_specs() {
         .map(|s| s.name)
         .filter(|n| !spec.iter().any(|(s, _)| s == n) && !n.starts_with("topics."))
         .collect();
-    assert_eq!(extra, ["limits.max_message_bytes"], "parameters SPEC lacks");
+    // annotations.enabled is issue 17's (Foxglove), not yet in SPEC's list.
+    assert_eq!(
+        extra,
+        ["limits.max_message_bytes", "annotations.enabled"],
+        "parameters SPEC lacks"
+    );
     assert_eq!(checked, PARAMETERS.len() - 4 - extra.len(), "{spec:?}");
 }
 

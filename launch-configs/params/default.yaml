@@ -97,3 +97,6 @@ kpe_encoder:
       max_message_bytes: 268435456
     # bool. ROS 2's built-in (ros2-client serves it itself); output stamps are always the inputs'.
     use_sim_time: false
+    annotations:
+      # bool. start-up. Write /kpe/annotations (foxglove_msgs/msg/ImageAnnotations: each ROI's outline and label) next to the encodings; replay and demo default to true.
+      enabled: false

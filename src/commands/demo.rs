@@ -25,6 +25,8 @@ pub fn run(dir: &Path) -> CmdResult {
         frames: 200,
         boxes: 16,
         seed: 7,
+        // The picture under the boxes in Foxglove (flat colours: chunks compress well).
+        images: true,
         ..SynthOptions::default()
     };
     write_synth(&o, &input)?;
@@ -33,7 +35,7 @@ pub fn run(dir: &Path) -> CmdResult {
         crate::commands::replay::limit_usize(Parameters::default().max_message_bytes),
     )?;
     let out = dir.join("demo.mcap");
-    let params = Parameters::default();
+    let params = Parameters::replay_defaults();
     let opts = ReplayOptions {
         rate: None,
         delay: std::time::Duration::ZERO,

@@ -16,6 +16,7 @@ use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
 use crate::io::wiring::{self, Topics};
 use crate::io::{McapOutput, OutputError, Outputs};
 use crate::msgs::RosMessage;
+use crate::msgs::foxglove_msgs::ImageAnnotations;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
@@ -178,7 +179,20 @@ fn open_outputs(
             RoiEncodingArray::TYPE_NAME,
             QosProfile::RELIABLE_10,
         )?;
-        outputs.mcap = Some(McapOutput { writer, channel });
+        let annotations = if params.annotations_enabled {
+            Some(writer.add_channel(
+                &topics.annotations,
+                ImageAnnotations::TYPE_NAME,
+                QosProfile::RELIABLE_10,
+            )?)
+        } else {
+            None
+        };
+        outputs.mcap = Some(McapOutput {
+            writer,
+            channel,
+            annotations,
+        });
     }
     let mut replay = None;
     if opts.ros2 {

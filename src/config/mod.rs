@@ -45,7 +45,16 @@ pub fn resolve_parameters(
     ros: &RosArgs,
     extra_files: &[PathBuf],
 ) -> Result<Parameters, ConfigError> {
-    let mut p = Parameters::default();
+    resolve_parameters_over(Parameters::default(), ros, extra_files)
+}
+
+/// As [`resolve_parameters`], over a front end's own defaults (`Parameters::replay_defaults`).
+pub fn resolve_parameters_over(
+    base: Parameters,
+    ros: &RosArgs,
+    extra_files: &[PathBuf],
+) -> Result<Parameters, ConfigError> {
+    let mut p = base;
     let node = ros.node_name.as_deref().unwrap_or(NODE_NAME);
     let ns = ros.namespace.as_deref().unwrap_or("");
     for f in extra_files.iter().chain(&ros.params_files) {

@@ -379,6 +379,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
         RUNTIME,
         "ROS 2's built-in (ros2-client serves it itself); output stamps are always the inputs'."
     ),
+    row!(
+        "annotations.enabled",
+        annotations_enabled,
+        Kind::Bool,
+        START_UP,
+        "Write /kpe/annotations (foxglove_msgs/msg/ImageAnnotations: each ROI's outline and label) next to the encodings; replay and demo default to true."
+    ),
 ];
 
 /// The row of `name`.

@@ -66,6 +66,8 @@ pub struct Parameters {
     /// The largest input message or MCAP record accepted.
     pub max_message_bytes: u64,
     pub use_sim_time: bool,
+    /// Write Foxglove image annotations of the ROIs next to the encodings.
+    pub annotations_enabled: bool,
 }
 
 impl Default for Parameters {
@@ -105,6 +107,18 @@ impl Default for Parameters {
             max_frame_bytes: 256 * 1024 * 1024,
             max_message_bytes: 256 * 1024 * 1024,
             use_sim_time: false,
+            annotations_enabled: false,
+        }
+    }
+}
+
+impl Parameters {
+    /// The defaults of `replay` and `demo`: as the node's, with annotations on (a log is
+    /// there to be looked at).
+    pub fn replay_defaults() -> Self {
+        Self {
+            annotations_enabled: true,
+            ..Self::default()
         }
     }
 }

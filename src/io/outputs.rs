@@ -13,13 +13,17 @@ use crate::io::iceoryx2::ShmPublisher;
 use crate::io::mcap::{Ros2McapWriter, WriterError};
 #[cfg(feature = "ros2")]
 use crate::io::ros2::RosOutput;
-use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem};
+use crate::msgs::encode_into;
+use crate::msgs::foxglove_msgs::ImageAnnotations;
+use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem, annotations_into};
 
 /// The output MCAP file and the channel the encodings go to.
 #[cfg(feature = "mcap")]
 pub struct McapOutput {
     pub writer: Ros2McapWriter,
     pub channel: u16,
+    /// The channel of Foxglove annotations, when `annotations.enabled`.
+    pub annotations: Option<u16>,
 }
 
 /// Why a frame could not be written (a full disk, say): this ends the run.
@@ -40,6 +44,14 @@ pub struct Outputs {
     #[cfg(feature = "ros2")]
     pub ros2: Option<RosOutput>,
     cdr: Vec<u8>,
+    notes: Annotations,
+}
+
+/// Reused buffers of the annotations channel.
+#[derive(Default)]
+struct Annotations {
+    message: ImageAnnotations,
+    cdr: Vec<u8>,
 }
 
 /// The outputs that take a frame as a ROS message.
@@ -49,6 +61,7 @@ struct MessageOutputs<'a> {
     #[cfg(feature = "ros2")]
     ros2: Option<&'a mut RosOutput>,
     cdr: &'a mut Vec<u8>,
+    notes: &'a mut Annotations,
 }
 
 impl MessageOutputs<'_> {
@@ -73,6 +86,15 @@ impl MessageOutputs<'_> {
         if let Some(m) = self.mcap.as_deref_mut() {
             m.writer
                 .write(m.channel, frame.log_time, frame.log_time, self.cdr)?;
+            if let Some(channel) = m.annotations {
+                let n = &mut *self.notes;
+                annotations_into(frame, &view, &mut n.message);
+                // Plain structs of numbers and strings: encoding cannot fail.
+                if encode_into(&n.message, &mut n.cdr).is_ok() {
+                    m.writer
+                        .write(channel, frame.log_time, frame.log_time, &n.cdr)?;
+                }
+            }
         }
         #[cfg(feature = "ros2")]
         if let Some(r) = self.ros2.as_deref_mut() {
@@ -97,6 +119,7 @@ impl Outputs {
             #[cfg(feature = "ros2")]
             ros2: self.ros2.as_mut(),
             cdr: &mut self.cdr,
+            notes: &mut self.notes,
         };
         let mut emitted = 0;
         while pipeline.prepare_next().is_some() {

@@ -27,6 +27,8 @@ pub struct Topics {
     pub detections: String,
     pub image: String,
     pub output: String,
+    /// Foxglove image annotations of the output (`/kpe/annotations`).
+    pub annotations: String,
 }
 
 impl Topics {
@@ -36,6 +38,7 @@ impl Topics {
             detections: ros.remap(&p.topic_detections),
             image: ros.remap(&p.topic_image),
             output: ros.remap(&p.topic_output),
+            annotations: ros.remap("/kpe/annotations"),
         }
     }
 }

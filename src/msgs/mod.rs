@@ -7,6 +7,7 @@
 pub mod builtin_interfaces;
 pub mod cdr;
 pub mod diagnostic_msgs;
+pub mod foxglove_msgs;
 pub mod geometry_msgs;
 pub mod kpe_msgs;
 pub mod schema;
@@ -51,6 +52,12 @@ ros_message! {
     diagnostic_msgs::KeyValue => "diagnostic_msgs/msg/KeyValue",
     diagnostic_msgs::DiagnosticStatus => "diagnostic_msgs/msg/DiagnosticStatus",
     diagnostic_msgs::DiagnosticArray => "diagnostic_msgs/msg/DiagnosticArray",
+    foxglove_msgs::Point2 => "foxglove_msgs/msg/Point2",
+    foxglove_msgs::Color => "foxglove_msgs/msg/Color",
+    foxglove_msgs::CircleAnnotation => "foxglove_msgs/msg/CircleAnnotation",
+    foxglove_msgs::PointsAnnotation => "foxglove_msgs/msg/PointsAnnotation",
+    foxglove_msgs::TextAnnotation => "foxglove_msgs/msg/TextAnnotation",
+    foxglove_msgs::ImageAnnotations => "foxglove_msgs/msg/ImageAnnotations",
     kpe_msgs::RoiEncoding => "kpe_msgs/msg/RoiEncoding",
     kpe_msgs::RoiEncodingArray => "kpe_msgs/msg/RoiEncodingArray",
 }

@@ -41,6 +41,26 @@ pub fn definition(type_name: &str) -> Option<&'static str> {
              string hardware_id\nKeyValue[] values\n"
         }
         "diagnostic_msgs/DiagnosticArray" => "std_msgs/Header header\nDiagnosticStatus[] status\n",
+        "foxglove_msgs/Point2" => "float64 x\nfloat64 y\n",
+        "foxglove_msgs/Color" => "float64 r\nfloat64 g\nfloat64 b\nfloat64 a\n",
+        "foxglove_msgs/CircleAnnotation" => {
+            "builtin_interfaces/Time timestamp\nfoxglove_msgs/Point2 position\nfloat64 diameter\n\
+             float64 thickness\nfoxglove_msgs/Color fill_color\nfoxglove_msgs/Color outline_color\n"
+        }
+        "foxglove_msgs/PointsAnnotation" => {
+            "uint8 UNKNOWN=0\nuint8 POINTS=1\nuint8 LINE_LOOP=2\nuint8 LINE_STRIP=3\nuint8 LINE_LIST=4\n\
+             builtin_interfaces/Time timestamp\nuint8 type\nfoxglove_msgs/Point2[] points\n\
+             foxglove_msgs/Color outline_color\nfoxglove_msgs/Color[] outline_colors\n\
+             foxglove_msgs/Color fill_color\nfloat64 thickness\n"
+        }
+        "foxglove_msgs/TextAnnotation" => {
+            "builtin_interfaces/Time timestamp\nfoxglove_msgs/Point2 position\nstring text\n\
+             float64 font_size\nfoxglove_msgs/Color text_color\nfoxglove_msgs/Color background_color\n"
+        }
+        "foxglove_msgs/ImageAnnotations" => {
+            "foxglove_msgs/CircleAnnotation[] circles\nfoxglove_msgs/PointsAnnotation[] points\n\
+             foxglove_msgs/TextAnnotation[] texts\n"
+        }
         "kpe_msgs/RoiEncoding" => include_str!("../../msgs/msg/RoiEncoding.msg"),
         "kpe_msgs/RoiEncodingArray" => include_str!("../../msgs/msg/RoiEncodingArray.msg"),
         _ => return None,

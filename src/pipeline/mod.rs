@@ -3,6 +3,7 @@
 //! Every front end (MCAP replay, the ROS 2 node, shared memory) feeds raw CDR payloads in and
 //! takes `EncodedFrame`s out; nothing here touches a socket, a file or a clock.
 
+mod annotations;
 mod assembler;
 mod config;
 mod counters;
@@ -10,6 +11,7 @@ mod encoded_frame;
 mod problem;
 mod processor;
 
+pub use annotations::annotations_into;
 pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
 pub use config::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
 pub use counters::{Counters, ShmCounters};
