@@ -188,6 +188,8 @@ def normalised(crop, enc):
 def read(path):
     out = {}
     for m in read_ros2_messages(path):
+        if m.channel.topic == "/kpe/annotations":
+            continue  # no header; tests/annotations.rs checks it
         key = (m.ros_msg.header.stamp.sec, m.ros_msg.header.stamp.nanosec)
         out.setdefault(key, {})[m.channel.topic] = m.ros_msg
     return out
