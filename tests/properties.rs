@@ -1146,3 +1146,118 @@ fn the_pipeline_counts_points_beyond_the_fold() {
         );
     }
 }
+
+/// Calibrations of real devices (their published numbers): an OAK-D's factory rational
+/// model at 250 x 250 and a ZED's rational model, plus the coefficient counts drivers
+/// publish under the other name (rational_polynomial with 5, plumb_bob with 8). Boxes on a
+/// grid over each image, against the f64 reference and SPEC §2's fold rule.
+#[test]
+fn real_device_calibrations_encode_as_the_reference() {
+    let oak_d = [-3.475, -38.57, 0.0, 0.0, 286.44, -3.641, -36.69, 279.05];
+    let zed = [-4.262, 46.50, 0.0, 0.0, -23.26, -4.168, 46.08, -19.76];
+    let cams = [
+        (
+            "OAK-D",
+            info(
+                250,
+                250,
+                202.6,
+                202.6,
+                125.3,
+                124.8,
+                "rational_polynomial",
+                oak_d.to_vec(),
+            ),
+        ),
+        (
+            "ZED",
+            info(
+                1280,
+                720,
+                528.9,
+                528.9,
+                645.2,
+                361.7,
+                "rational_polynomial",
+                zed.to_vec(),
+            ),
+        ),
+        // A phone driver's rational_polynomial with only the plumb_bob five.
+        (
+            "rational with 5",
+            info(
+                640,
+                480,
+                500.0,
+                500.0,
+                320.0,
+                240.0,
+                "rational_polynomial",
+                vec![-0.2, 0.05, 1e-3, -1e-3, 0.0],
+            ),
+        ),
+        (
+            "plumb_bob with 8",
+            info(
+                640,
+                480,
+                500.0,
+                500.0,
+                320.0,
+                240.0,
+                "plumb_bob",
+                oak_d.to_vec(),
+            ),
+        ),
+    ];
+    let grid: Vec<(f64, f64, f64, f64)> = (0..6)
+        .flat_map(|i| {
+            (0..6).map(move |j| {
+                (
+                    i as f64 / 6.0,
+                    j as f64 / 6.0,
+                    0.1 + i as f64 / 8.0,
+                    0.1 + j as f64 / 9.0,
+                )
+            })
+        })
+        .collect();
+    for (name, info) in cams {
+        let cam = Cam { info };
+        let mut t = Tally::default();
+        for frs in grid.chunks(9) {
+            match check_sparse(&cam, frs, 4) {
+                Ok(x) => t.add(x),
+                Err(e) => panic!("{name}: {e}"),
+            }
+        }
+        // A box is skipped only when the reference cannot vouch for a point (a hair from
+        // the fold); nearly all must be compared.
+        assert!(
+            t.checked + 2 >= t.drawn,
+            "{name}: {} of {} boxes compared",
+            t.checked,
+            t.drawn
+        );
+        println!(
+            "{name}: {} of {} boxes compared, {} points beyond the fold",
+            t.checked, t.drawn, t.beyond_fold
+        );
+    }
+    // 12 and 14 coefficients (thin prism, tilt) are a clear "unsupported", not a guess.
+    for n in [12, 14] {
+        let i = info(
+            640,
+            480,
+            500.0,
+            500.0,
+            320.0,
+            240.0,
+            "rational_polynomial",
+            vec![0.01; n],
+        );
+        let e = kpe_node::geometry::CameraModel::new(&i, kpe_node::geometry::LensMode::Auto, false)
+            .expect_err("unsupported");
+        assert!(e.to_string().contains("not supported"), "{e}");
+    }
+}
