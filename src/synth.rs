@@ -25,8 +25,12 @@ pub enum SynthCamera {
     Nuscenes,
     /// NYU Depth v2 Kinect RGB camera with its plumb_bob distortion, 640 x 480.
     Nyu,
-    /// A wide equidistant fisheye, 1280 x 1024 (over 180 degrees across the diagonal).
+    /// A wide equidistant fisheye, 1280 x 1024 (over 180 degrees across the diagonal), its
+    /// whole image inside the lens model's fold.
     Fisheye,
+    /// The same sensor with a lens model whose fold lies inside the image, to show SPEC
+    /// section 2's rule (points past it are encoded at the fold's edge and counted).
+    FisheyeFold,
     /// plumb_bob, binning 2 and a region of interest: 500 x 300 published from 1280 x 720.
     Binned,
 }
@@ -84,6 +88,18 @@ impl SynthCamera {
                 642.0,
                 510.0,
                 "equidistant",
+                // theta_d rises to 2.92 before its fold at theta 2.98; the corners need 2.49.
+                vec![0.02, -0.003, 0.0005, -0.00005],
+            ),
+            SynthCamera::FisheyeFold => pinhole(
+                1280,
+                1024,
+                330.0,
+                331.0,
+                642.0,
+                510.0,
+                "equidistant",
+                // theta_d peaks at 2.42 (theta 2.38): the corners, at 2.49, lie past the fold.
                 vec![0.05, -0.01, 0.002, -0.0003],
             ),
             SynthCamera::Binned => {

@@ -682,3 +682,48 @@ fn a_log_without_the_detections_topic_is_one_line_listing_its_topics_and_exit_1(
     }
     assert!(!out.exists(), "no output file is left behind");
 }
+
+/// The synthetic cameras are realistic lenses whose whole image lies inside their model's
+/// fold; `fisheye-fold` is the one labelled case whose fold lies inside the image.
+#[test]
+fn synthetic_cameras_fold_only_where_labelled() {
+    let dir = common::temp_dir("synth_folds");
+    for camera in [
+        "kitti",
+        "nuscenes",
+        "nyu",
+        "fisheye",
+        "binned",
+        "fisheye-fold",
+    ] {
+        let (inp, out) = (
+            dir.join(format!("{camera}.mcap")),
+            dir.join(format!("{camera}.out.mcap")),
+        );
+        let args = [
+            "synth",
+            "--out",
+            s(&inp),
+            "--frames",
+            "40",
+            "--camera",
+            camera,
+            "--boxes",
+            "30",
+        ];
+        let (code, _, err) = kpe(&args);
+        assert_eq!(code, 0, "{err}");
+        let (code, stdout, err) = kpe(&[
+            "replay",
+            s(&inp),
+            "--out",
+            s(&out),
+            "--ros-args",
+            "-p",
+            "mode:=both",
+        ]);
+        assert_eq!(code, 0, "{stdout}{err}");
+        let folded = stdout.contains("past the lens's fold");
+        assert_eq!(folded, camera == "fisheye-fold", "{camera}: {stdout}");
+    }
+}
