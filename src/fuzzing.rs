@@ -83,6 +83,8 @@ pub fn mcap_input(data: &[u8]) {
         ros2: false,
         publish_inputs: false,
         output: Default::default(),
+        start_offset: Default::default(),
+        topics: Vec::new(),
     };
     let _ = replay_log(&log, None, &params, &RosArgs::default(), &opts);
 }

@@ -139,6 +139,12 @@ struct ReplayArgs {
     /// With --publish ros2|both: publish the input messages too, as `ros2 bag play` does.
     #[arg(long)]
     publish_inputs: bool,
+    /// Start this many seconds into the log (as `ros2 bag play --start-offset`).
+    #[arg(long, default_value_t = 0.0)]
+    start_offset: f64,
+    /// Play only these topics (the log's names; as `ros2 bag play --topics`).
+    #[arg(long, num_args = 1..)]
+    topics: Vec<String>,
     #[command(flatten)]
     compression: CompressionArgs,
 }
@@ -185,8 +191,15 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         no_passthrough,
         publish_inputs,
         compression,
+        start_offset,
+        topics,
         ..
     } = args;
+    if !(start_offset.is_finite() && *start_offset >= 0.0 && *start_offset < 1e9) {
+        return Err(usage(
+            "--start-offset must be a non-negative number of seconds",
+        ));
+    }
     if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
         return Err(usage("--publish-inputs needs --publish ros2 or both"));
     }
@@ -205,6 +218,8 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         ros2: matches!(publish, Publish::Ros2 | Publish::Both),
         publish_inputs: *publish_inputs,
         output: compression.writer_options()?,
+        start_offset: std::time::Duration::from_secs_f64(*start_offset),
+        topics: topics.clone(),
     };
     commands::replay::run(input, out, &p, ros, &opts)
 }

@@ -727,3 +727,52 @@ fn synthetic_cameras_fold_only_where_labelled() {
         assert_eq!(folded, camera == "fisheye-fold", "{camera}: {stdout}");
     }
 }
+
+/// `--start-offset` and `--topics` select messages as `ros2 bag play` does: the offset from
+/// the log's first log time, the topics by their names in the log; a selection without the
+/// detections topic is the one-line error.
+#[test]
+fn start_offset_and_topics_select_what_is_played() {
+    let dir = common::temp_dir("replay_select");
+    let inp = dir.join("in.mcap");
+    // 50 frames at 10 Hz: log times 0.0 .. 4.9 s after the first.
+    let (code, _, err) = kpe(&["synth", "--out", s(&inp), "--frames", "50"]);
+    assert_eq!(code, 0, "{err}");
+    let counts = |out: &Path| common::run_peer("count_topics.py", &[s(out)]);
+    let out = dir.join("offset.mcap");
+    let (code, stdout, err) = kpe(&["replay", s(&inp), "--out", s(&out), "--start-offset", "2"]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let c = counts(&out);
+    assert!(
+        c.contains("/kpe/encodings 30") && c.contains("/detections 30"),
+        "{c}"
+    );
+    let out = dir.join("topics.mcap");
+    let args = [
+        "replay",
+        s(&inp),
+        "--out",
+        s(&out),
+        "--topics",
+        "/camera/camera_info",
+        "/detections",
+    ];
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(counts(&out).contains("/kpe/encodings 50"));
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&out),
+        "--topics",
+        "/camera/camera_info",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("among the topics --topics selects") && err.lines().count() == 1,
+        "{err}"
+    );
+    let (code, _, err) = kpe(&["replay", s(&inp), "--out", s(&out), "--start-offset", "-1"]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -89,6 +89,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         publish_inputs: false,
         progress: false,
         output: Default::default(),
+        start_offset: Default::default(),
+        topics: Vec::new(),
     };
 
     let (read_decode_s, _) = best_of(3, || {

@@ -265,6 +265,8 @@ fn replay_rois_per_s() -> anyhow::Result<f64> {
         ros2: false,
         publish_inputs: false,
         output: Default::default(),
+        start_offset: Default::default(),
+        topics: Vec::new(),
     };
     let mut best = 0.0f64;
     for _ in 0..3 {

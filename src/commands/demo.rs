@@ -45,6 +45,8 @@ pub fn run(dir: &Path) -> CmdResult {
         publish_inputs: false,
         progress: true,
         output: Default::default(),
+        start_offset: Default::default(),
+        topics: Vec::new(),
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;
     drop(log);

@@ -39,6 +39,20 @@ pub struct ReplayOptions {
     pub publish_inputs: bool,
     /// The output file's chunk compression (`--compression`, `--compression-level`).
     pub output: WriterOptions,
+    /// Messages before the log's first log time plus this are skipped (`--start-offset`).
+    pub start_offset: Duration,
+    /// Only these topics are played; empty is all (`--topics`).
+    pub topics: Vec<String>,
+}
+
+impl ReplayOptions {
+    /// Whether `m` is played: on a selected topic, and not before the start offset from
+    /// `first` (the log's first log time).
+    fn plays(&self, m: &mcap::Message<'_>, first: u64) -> bool {
+        let offset = u64::try_from(self.start_offset.as_nanos()).unwrap_or(u64::MAX);
+        (self.topics.is_empty() || self.topics.contains(&m.channel.topic))
+            && m.log_time >= first.saturating_add(offset)
+    }
 }
 
 /// The closing numbers of a replay.
@@ -335,7 +349,11 @@ pub fn replay_log(
     let mut seen_topics = BTreeMap::new();
     let mut consumed: u64 = 0;
     let start = Instant::now();
+    let mut first_log_time = None;
     let outcome = log.for_each_message(|m| -> Result<(), Failure> {
+        if !opts.plays(m, *first_log_time.get_or_insert(m.log_time)) {
+            return Ok(());
+        }
         if checked.insert(m.channel.id) {
             check_channel(&m.channel, &want).map_err(Failure::Runtime)?;
             let ty = m
@@ -418,8 +436,13 @@ pub fn run(
             .map(|(t, ty)| format!("{t} ({ty})"))
             .collect();
         return Err(Failure::Runtime(anyhow!(
-            "{} has no {detections} topic (topics.detections, after remapping); it holds: {}",
+            "{} has no {detections} topic (topics.detections, after remapping){}; it holds: {}",
             input.display(),
+            if opts.topics.is_empty() {
+                ""
+            } else {
+                " among the topics --topics selects"
+            },
             if held.is_empty() {
                 "no messages".to_string()
             } else {
