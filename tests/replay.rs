@@ -615,8 +615,8 @@ fn compression_options_change_only_the_chunks() {
         ),
     ];
     assert_eq!(zstd["compressions"], serde_json::json!(["zstd"]), "{zstd}");
-    // 40 camera infos, 40 detections, 40 encodings.
-    assert_eq!(zstd["messages"], 120, "{zstd}");
+    // 40 camera infos, 40 detections, 40 encodings, 40 annotations.
+    assert_eq!(zstd["messages"], 160, "{zstd}");
     for (name, args, kind) in &cases {
         let v = run(name, args);
         assert_eq!(v["compressions"], serde_json::json!([kind]), "{name}: {v}");
