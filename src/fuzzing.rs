@@ -85,6 +85,7 @@ pub fn mcap_input(data: &[u8]) {
         output: Default::default(),
         start_offset: Default::default(),
         topics: Vec::new(),
+        clock_hz: None,
     };
     let _ = replay_log(&log, None, &params, &RosArgs::default(), &opts);
 }

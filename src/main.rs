@@ -145,6 +145,9 @@ struct ReplayArgs {
     /// Play only these topics (the log's names; as `ros2 bag play --topics`).
     #[arg(long, num_args = 1..)]
     topics: Vec<String>,
+    /// With --publish ros2|both: publish /clock at log time, HZ times a second (default 40).
+    #[arg(long, num_args = 0..=1, default_missing_value = "40", value_name = "HZ")]
+    clock: Option<f64>,
     #[command(flatten)]
     compression: CompressionArgs,
 }
@@ -193,8 +196,17 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         compression,
         start_offset,
         topics,
+        clock,
         ..
     } = args;
+    if clock.is_some() && !matches!(publish, Publish::Ros2 | Publish::Both) {
+        return Err(usage("--clock needs --publish ros2 or both"));
+    }
+    if clock.is_some_and(|hz| !(hz.is_finite() && hz > 0.0 && hz <= 10_000.0)) {
+        return Err(usage(
+            "--clock takes a rate in Hz, above 0 and at most 10000",
+        ));
+    }
     if !(start_offset.is_finite() && *start_offset >= 0.0 && *start_offset < 1e9) {
         return Err(usage(
             "--start-offset must be a non-negative number of seconds",
@@ -220,6 +232,7 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         output: compression.writer_options()?,
         start_offset: std::time::Duration::from_secs_f64(*start_offset),
         topics: topics.clone(),
+        clock_hz: *clock,
     };
     commands::replay::run(input, out, &p, ros, &opts)
 }

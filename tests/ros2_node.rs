@@ -247,3 +247,26 @@ fn record_killed_with_sigkill_leaves_a_recoverable_file() {
     assert_eq!(code, 0);
     assert!(stdout.contains("/kpe/encodings"), "{stdout}");
 }
+
+/// `replay --clock 20 --rate 1` publishes `/clock` (`rosgraph_msgs/msg/Clock`, best effort)
+/// at log time, twenty times a second of wall time: a Cyclone subscriber counts it.
+#[test]
+fn replay_clock_reaches_a_cyclone_subscriber_at_the_asked_rate() {
+    let dir = common::temp_dir("replay_clock");
+    let (ok, out) = in_netns("replay_clock.sh", &[("DIR", dir.to_str().expect("utf8"))]);
+    assert!(ok, "{out}");
+    // 3.9 s of log from the first message at 0.05 s a tick: 79 ticks.
+    assert!(out.contains(", 79 /clock messages"), "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("clock "))
+        .expect("the peer's line");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (n, hz): (u32, f64) = (
+        words[1].parse().expect("count"),
+        words[4].parse().expect("rate"),
+    );
+    // Best effort on loopback: a lost datagram is possible, not many.
+    assert!((75..=79).contains(&n), "{line}");
+    assert!((17.0..=23.0).contains(&hz), "{line}");
+}

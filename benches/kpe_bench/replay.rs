@@ -91,6 +91,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         output: Default::default(),
         start_offset: Default::default(),
         topics: Vec::new(),
+        clock_hz: None,
     };
 
     let (read_decode_s, _) = best_of(3, || {

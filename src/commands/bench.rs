@@ -267,6 +267,7 @@ fn replay_rois_per_s() -> anyhow::Result<f64> {
         output: Default::default(),
         start_offset: Default::default(),
         topics: Vec::new(),
+        clock_hz: None,
     };
     let mut best = 0.0f64;
     for _ in 0..3 {

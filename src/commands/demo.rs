@@ -47,6 +47,7 @@ pub fn run(dir: &Path) -> CmdResult {
         output: Default::default(),
         start_offset: Default::default(),
         topics: Vec::new(),
+        clock_hz: None,
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;
     drop(log);

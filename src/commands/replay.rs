@@ -43,6 +43,8 @@ pub struct ReplayOptions {
     pub start_offset: Duration,
     /// Only these topics are played; empty is all (`--topics`).
     pub topics: Vec<String>,
+    /// With `ros2`: publish `/clock` at log time, this many times per second (`--clock`).
+    pub clock_hz: Option<f64>,
 }
 
 impl ReplayOptions {
@@ -139,8 +141,15 @@ impl ReplaySummary {
         }
         if let Some(c) = &self.ros2 {
             println!(
-                "ros2: {} encodings published, {} input messages republished, {} not republished",
-                c.encodings_published, c.inputs_published, c.inputs_skipped
+                "ros2: {} encodings published, {} input messages republished, {} not republished{}",
+                c.encodings_published,
+                c.inputs_published,
+                c.inputs_skipped,
+                if c.clock_published > 0 {
+                    format!(", {} /clock messages", c.clock_published)
+                } else {
+                    String::new()
+                }
             );
         }
         if let Some(c) = &self.iceoryx2 {
@@ -214,6 +223,9 @@ fn open_outputs(
         if opts.publish_inputs {
             declare_inputs(log, &mut r);
         }
+        if opts.clock_hz.is_some() {
+            r.enable_clock(ros).map_err(anyhow::Error::from)?;
+        }
         outputs.ros2 = Some(output);
         replay = Some(r);
     }
@@ -248,13 +260,17 @@ fn progress_bar(opts: &ReplayOptions, log: &InputLog) -> Result<ProgressBar, Fai
     Ok(bar)
 }
 
-/// Paces playback by log time (`--rate`) after `--delay`, as `ros2 bag play` does.
+/// Paces playback by log time (`--rate`) after `--delay`, as `ros2 bag play` does, and
+/// ticks `/clock` (`--clock`) every `1 / HZ` seconds of playback.
 struct Pacer {
     rate: Option<f64>,
     delay: Duration,
     delayed: bool,
     start: Instant,
     first_log_time: Option<u64>,
+    /// Log time between clock ticks, and the next tick's log time.
+    clock_step: Option<u64>,
+    next_tick: u64,
 }
 
 impl Pacer {
@@ -265,19 +281,40 @@ impl Pacer {
             delayed: opts.delay.is_zero(),
             start: Instant::now(),
             first_log_time: None,
+            // One tick per 1 / HZ s of wall time at the playback rate (at rate 1 unpaced).
+            clock_step: opts
+                .clock_hz
+                .map(|hz| (opts.rate.unwrap_or(1.0) / hz * 1e9).max(1.0) as u64),
+            next_tick: 0,
         }
     }
 
-    /// Sleeps until the message at `log_time` is due.
-    fn wait_for(&mut self, log_time: u64) {
+    /// Sleeps until the message at `log_time` is due, calling `tick` with each clock tick's
+    /// log time on the way.
+    fn wait_for(&mut self, log_time: u64, mut tick: impl FnMut(u64)) {
         if !self.delayed {
             std::thread::sleep(self.delay);
             self.delayed = true;
         }
+        let first = *self.first_log_time.get_or_insert_with(|| {
+            self.next_tick = log_time;
+            log_time
+        });
+        if let Some(step) = self.clock_step {
+            while self.next_tick <= log_time {
+                self.sleep_until(first, self.next_tick);
+                tick(self.next_tick);
+                self.next_tick = self.next_tick.saturating_add(step);
+            }
+        }
+        self.sleep_until(first, log_time);
+    }
+
+    /// With `--rate`, sleeps until log time `t` is due.
+    fn sleep_until(&self, first: u64, t: u64) {
         if let Some(rate) = self.rate {
-            let first = *self.first_log_time.get_or_insert(log_time);
-            let due = Duration::from_secs_f64(log_time.saturating_sub(first) as f64 / 1e9 / rate)
-                + self.delay;
+            let due =
+                Duration::from_secs_f64(t.saturating_sub(first) as f64 / 1e9 / rate) + self.delay;
             if let Some(wait) = due.checked_sub(self.start.elapsed()) {
                 std::thread::sleep(wait);
             }
@@ -363,7 +400,11 @@ pub fn replay_log(
                 .map_or("(no schema)", |s| s.name.as_str());
             seen_topics.insert(m.channel.topic.clone(), ty.to_string());
         }
-        pacer.wait_for(m.log_time);
+        pacer.wait_for(m.log_time, |t| {
+            if let Some(r) = ros2.as_mut() {
+                r.publish_clock(t);
+            }
+        });
         passthrough.write(&mut outputs, m)?;
         if let Some(r) = ros2.as_mut().filter(|_| opts.publish_inputs) {
             r.publish_input(&m.channel, &m.data);

@@ -41,6 +41,7 @@ pub fn definition(type_name: &str) -> Option<&'static str> {
              string hardware_id\nKeyValue[] values\n"
         }
         "diagnostic_msgs/DiagnosticArray" => "std_msgs/Header header\nDiagnosticStatus[] status\n",
+        "rosgraph_msgs/Clock" => "builtin_interfaces/Time clock\n",
         "foxglove_msgs/Point2" => "float64 x\nfloat64 y\n",
         "foxglove_msgs/Color" => "float64 r\nfloat64 g\nfloat64 b\nfloat64 a\n",
         "foxglove_msgs/CircleAnnotation" => {

@@ -7,6 +7,7 @@ usage:
   dds_peer.py publish N RATE [--from I]   publish N frames (camera info + detections) at
                                RATE Hz, stamps from frame I on; print "sent N"
   dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
+  dds_peer.py clock SECS       receive /clock, print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
 """
 
@@ -276,6 +277,29 @@ def latency(n, topic):
     print(f"{topic} p50 {times[len(times) // 2]:.1f} p99 {times[int(len(times) * 0.99)]:.1f}", flush=True)
 
 
+def clock(timeout):
+    """Receives /clock (best effort, as ROS 2's clock QoS) until nothing came for 2 s after
+    the first message, or `timeout`; prints the count, the wall-time rate and the log times."""
+    dp = DomainParticipant()
+    qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100),
+              Policy.DataRepresentation(use_cdrv0_representation=True))
+    r = DataReader(dp, Topic(dp, "rt/clock", T.Clock), qos=qos)
+    print("listening", flush=True)
+    got, times = [], []
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for m in [m for m in r.take(N=100) if hasattr(m, "clock")]:
+            got.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec)
+            times.append(time.monotonic())
+        if times and time.monotonic() - times[-1] > 2.0:
+            break
+        time.sleep(0.005)
+    assert len(got) >= 2, f"{len(got)} /clock messages"
+    assert got == sorted(got), "the clock went backwards"
+    rate = (len(got) - 1) / (times[-1] - times[0])
+    print(f"clock {len(got)} messages at {rate:.1f} Hz, log time {got[0]} .. {got[-1]}", flush=True)
+
+
 def listen(n_enc, n_det, timeout, frames=None):
     """Counts what arrives. With `frames`, the encodings must be exactly those of frames
     0..frames-1 as `publish` sends them, once each, in stamp order, each checked in f64
@@ -318,6 +342,8 @@ if __name__ == "__main__":
     elif mode == "publish":
         first = int(sys.argv[5]) if len(sys.argv) > 5 and sys.argv[4] == "--from" else 0
         publish(int(sys.argv[2]), float(sys.argv[3]), first)
+    elif mode == "clock":
+        clock(float(sys.argv[2]))
     elif mode == "listen":
         frames = int(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[5] == "--frames" else None
         listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)

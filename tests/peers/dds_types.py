@@ -278,3 +278,9 @@ class ListParametersRequest(IdlStruct, typename=ros("rcl_interfaces", "ListParam
 @dataclass
 class ListParametersResponse(IdlStruct, typename=ros("rcl_interfaces", "ListParameters_Response", "srv")):
     result: ListParametersResult = field(default_factory=ListParametersResult)
+
+
+@final
+@dataclass
+class Clock(IdlStruct, typename=ros("rosgraph_msgs", "Clock")):
+    clock: Time = field(default_factory=Time)

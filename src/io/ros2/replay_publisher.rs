@@ -6,10 +6,13 @@ use std::collections::BTreeMap;
 
 use ros2_client::{NodeOptions, Publisher};
 
-use super::graph::{GraphError, RELIABLE_10, RosGraph};
+use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;
 use super::ros_output::RosOutput;
 use crate::config::{NODE_NAME, RosArgs};
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::rosgraph_msgs::Clock;
+use crate::msgs::{RosMessage, encode_into};
 
 /// Input messages republished (or not: not CDR, or no publisher could be made).
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -17,12 +20,16 @@ pub struct Ros2ReplayCounters {
     pub encodings_published: u64,
     pub inputs_published: u64,
     pub inputs_skipped: u64,
+    pub clock_published: u64,
 }
 
 /// The replay's node and its input publishers, one per log channel.
 pub struct Ros2Replay {
     graph: RosGraph,
     inputs: BTreeMap<u16, Option<Publisher<RawCdr>>>,
+    /// `/clock` at log time (`--clock`).
+    clock: Option<Publisher<RawCdr>>,
+    clock_cdr: Vec<u8>,
     pub counters: Ros2ReplayCounters,
 }
 
@@ -38,9 +45,38 @@ impl Ros2Replay {
         let replay = Self {
             graph,
             inputs: BTreeMap::new(),
+            clock: None,
+            clock_cdr: Vec::new(),
             counters: Ros2ReplayCounters::default(),
         };
         Ok((replay, output))
+    }
+
+    /// Publishes `/clock` (`rosgraph_msgs/msg/Clock`, best effort, as ROS 2's clock QoS).
+    pub fn enable_clock(&mut self, ros: &RosArgs) -> Result<(), GraphError> {
+        let topic = ros.remap("/clock");
+        self.clock = Some(
+            self.graph
+                .publisher(&topic, Clock::TYPE_NAME, SENSOR_DATA)?,
+        );
+        Ok(())
+    }
+
+    /// One `/clock` message at log time `ns` (nanoseconds since the epoch).
+    pub fn publish_clock(&mut self, ns: u64) {
+        let Some(p) = &self.clock else { return };
+        let clock = Clock {
+            clock: Time {
+                sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
+                nanosec: (ns % 1_000_000_000) as u32,
+            },
+        };
+        if encode_into(&clock, &mut self.clock_cdr).is_ok()
+            && p.publish(RawCdr::from_encapsulated(&self.clock_cdr))
+                .is_ok()
+        {
+            self.counters.clock_published += 1;
+        }
     }
 
     /// A publisher for a log channel (`None` when it is not CDR or has no usable type).
