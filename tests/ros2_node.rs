@@ -270,3 +270,13 @@ fn replay_clock_reaches_a_cyclone_subscriber_at_the_asked_rate() {
     assert!((75..=79).contains(&n), "{line}");
     assert!((17.0..=23.0).contains(&hz), "{line}");
 }
+
+/// `use_sim_time: true`: the node's own `/clock` subscription (`rosgraph_msgs/msg/Clock`)
+/// stamps its diagnostics; before the first clock message the diagnostics say so.
+#[test]
+fn sim_time_diagnostics_follow_a_cyclone_clock() {
+    let (ok, out) = in_netns("node_simtime.sh", &[]);
+    assert!(ok, "{out}");
+    assert!(out.contains("simtime "), "{out}");
+    println!("{}", out.lines().find(|l| l.starts_with("simtime")).unwrap_or(""));
+}

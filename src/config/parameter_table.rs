@@ -377,7 +377,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
         use_sim_time,
         Kind::Bool,
         RUNTIME,
-        "ROS 2's built-in (ros2-client serves it itself); output stamps are always the inputs'."
+        "Stamp diagnostics from /clock (rosgraph_msgs/msg/Clock), subscribed at start-up; output stamps are always the inputs'."
     ),
     row!(
         "annotations.enabled",

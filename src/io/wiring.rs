@@ -29,6 +29,8 @@ pub struct Topics {
     pub output: String,
     /// Foxglove image annotations of the output (`/kpe/annotations`).
     pub annotations: String,
+    /// The simulated clock (`/clock`), with `use_sim_time`.
+    pub clock: String,
 }
 
 impl Topics {
@@ -39,6 +41,7 @@ impl Topics {
             image: ros.remap(&p.topic_image),
             output: ros.remap(&p.topic_output),
             annotations: ros.remap("/kpe/annotations"),
+            clock: ros.remap("/clock"),
         }
     }
 }

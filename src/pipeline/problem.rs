@@ -13,6 +13,8 @@ pub enum Input {
     CameraInfo,
     Detections,
     Image,
+    /// `/clock` with `use_sim_time` (read by the ROS 2 front end, counted here).
+    Clock,
 }
 
 impl std::fmt::Display for Input {
@@ -21,6 +23,7 @@ impl std::fmt::Display for Input {
             Input::CameraInfo => "camera info",
             Input::Detections => "detections",
             Input::Image => "image",
+            Input::Clock => "clock",
         })
     }
 }

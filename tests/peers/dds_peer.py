@@ -7,6 +7,7 @@ usage:
   dds_peer.py publish N RATE [--from I]   publish N frames (camera info + detections) at
                                RATE Hz, stamps from frame I on; print "sent N"
   dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
+  dds_peer.py simtime SECS     /clock at 10x wall time into a use_sim_time node; diagnostics follow
   dds_peer.py clock SECS       receive /clock, print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
 """
@@ -300,6 +301,44 @@ def clock(timeout):
     print(f"clock {len(got)} messages at {rate:.1f} Hz, log time {got[0]} .. {got[-1]}", flush=True)
 
 
+def simtime(secs):
+    """Against a node run with use_sim_time: its first diagnostics say no /clock came yet;
+    then /clock runs at ten times wall speed from 1000 s, and the diagnostics' stamps follow
+    it (within a tick of the latest clock sent), far from wall time."""
+    dp = DomainParticipant()
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1),
+              Policy.DataRepresentation(use_cdrv0_representation=True))
+    w = DataWriter(dp, Topic(dp, "rt/clock", T.Clock), qos=qos)
+    diag = DataReader(dp, Topic(dp, "rt/diagnostics", T.DiagnosticArray), qos=KEEP_ALL)
+
+    def clock_value(m):
+        return next((v.value for st in m.status for v in st.values if v.key == "clock"), None)
+
+    before = []
+    wait_until("diagnostics before any /clock", lambda: before.extend(valid(diag.take(N=10))) or before, 30)
+    note = clock_value(before[0])
+    assert note == "use_sim_time: no /clock message yet", note
+    assert before[0].header.stamp.sec == 0, before[0].header.stamp
+    wait_until("kpe_node's /clock subscription", lambda: w.get_matched_subscriptions())
+    start, sent, stamps = time.monotonic(), [], []
+    while time.monotonic() - start < secs:
+        t = 1000.0 + 10.0 * (time.monotonic() - start)
+        w.write(T.Clock(clock=T.Time(sec=int(t), nanosec=int((t % 1) * 1e9))))
+        sent.append((time.monotonic(), t))
+        for m in valid(diag.take(N=10)):
+            stamps.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, clock_value(m)))
+        time.sleep(0.02)
+    assert stamps, "no diagnostics while /clock ran"
+    sim = [(s, c) for s, c in stamps if c and c.startswith("/clock")]
+    assert len(sim) >= secs - 2, stamps
+    for s, c in sim:
+        # Within the last 1.5 s of wall time of what was sent: 15 s of this clock.
+        assert 1000.0 <= s <= sent[-1][1] and s >= 1000.0, (s, c)
+        assert f"{int(s)}." in c, (s, c)
+    print(f"simtime {len(sim)} diagnostics on /clock, stamps {sim[0][0]:.2f} .. {sim[-1][0]:.2f}; "
+          f"clock sent up to {sent[-1][1]:.2f}", flush=True)
+
+
 def listen(n_enc, n_det, timeout, frames=None):
     """Counts what arrives. With `frames`, the encodings must be exactly those of frames
     0..frames-1 as `publish` sends them, once each, in stamp order, each checked in f64
@@ -342,6 +381,8 @@ if __name__ == "__main__":
     elif mode == "publish":
         first = int(sys.argv[5]) if len(sys.argv) > 5 and sys.argv[4] == "--from" else 0
         publish(int(sys.argv[2]), float(sys.argv[3]), first)
+    elif mode == "simtime":
+        simtime(float(sys.argv[2]))
     elif mode == "clock":
         clock(float(sys.argv[2]))
     elif mode == "listen":

@@ -18,6 +18,8 @@ pub struct Snapshot<'a> {
     pub shm: Option<&'a ShmCounters>,
     pub ros2_published: u64,
     pub last_problem: Option<&'a Problem>,
+    /// Which clock stamps the report (`use_sim_time`), as the inputs status shows it.
+    pub clock: &'a str,
 }
 
 /// What the node saw since the last report, and the totals.
@@ -77,7 +79,8 @@ impl DiagnosticsState {
             last: &self.last,
             secs: period.as_secs_f64().max(1e-3),
         };
-        let inputs = self.input_status(node, &p);
+        let mut inputs = self.input_status(node, &p);
+        inputs.values.push(kv("clock", now.clock));
         self.latencies_us.sort_by(f64::total_cmp);
         let encoding = encoding_status(node, &p, &self.latencies_us, now.last_problem);
         let outputs = output_status(node, now);
@@ -230,6 +233,7 @@ mod tests {
             shm: None,
             ros2_published: published,
             last_problem: problem,
+            clock: "wall",
         }
     }
 

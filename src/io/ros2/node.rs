@@ -11,7 +11,7 @@ use ros2_client::{NodeOptions, Publisher, Subscription, ros2::LogLevel as RosLog
 use thiserror::Error;
 
 use super::diagnostics::{DiagnosticsState, Snapshot};
-use super::graph::{GraphError, RELIABLE_10, RosGraph, input_qos};
+use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos};
 use super::ros_output::RosOutput;
 use super::ros_params;
 use super::runtime::{Shutdown, block_on};
@@ -21,6 +21,7 @@ use crate::io::wiring::{self, Topics, WiringError};
 use crate::msgs::RosMessage;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::vision_msgs::Detection2DArray;
@@ -91,6 +92,9 @@ struct Inputs {
     info: Subscription<CameraInfo>,
     detections: Subscription<Detection2DArray>,
     image: Option<Subscription<Image>>,
+    /// `/clock` with `use_sim_time` (kpe_node's own: ros2-client's built-in one has the
+    /// type `builtin_interfaces/Time`, which no ROS 2 clock publisher offers).
+    clock: Option<Subscription<Clock>>,
 }
 
 impl Inputs {
@@ -105,6 +109,11 @@ impl Inputs {
             )?,
             image: match params.crops_enabled {
                 true => Some(graph.subscription(&topics.image, Image::TYPE_NAME, qos)?),
+                false => None,
+            },
+            // Best effort, as ROS 2's clock QoS: it takes reliable publishers too.
+            clock: match params.use_sim_time {
+                true => Some(graph.subscription(&topics.clock, Clock::TYPE_NAME, SENSOR_DATA)?),
                 false => None,
             },
         })
@@ -122,6 +131,8 @@ struct NodeState {
     last_detections: Option<Instant>,
     last_report: Instant,
     last_logged_problem: Option<Problem>,
+    /// With `use_sim_time`: the latest `/clock` (`None` until one arrives).
+    sim_time: Option<Option<Time>>,
 }
 
 impl NodeState {
@@ -146,6 +157,7 @@ impl NodeState {
             last_detections: None,
             last_report: Instant::now(),
             last_logged_problem: None,
+            sim_time: params.use_sim_time.then_some(None),
         })
     }
 
@@ -179,10 +191,18 @@ impl NodeState {
         self.diag
             .set_since_detections(self.last_detections.map(|t| t.elapsed()));
         let problem = self.problem();
+        let (stamp, clock) = match self.sim_time {
+            None => (now_stamp(), "wall".to_string()),
+            Some(Some(t)) => (t, format!("/clock ({}.{:09})", t.sec, t.nanosec)),
+            Some(None) => (
+                Time::default(),
+                "use_sim_time: no /clock message yet".to_string(),
+            ),
+        };
         let report = self.diag.report(
             NODE_NAME,
             Header {
-                stamp: now_stamp(),
+                stamp,
                 frame_id: String::new(),
             },
             self.last_report.elapsed(),
@@ -191,6 +211,7 @@ impl NodeState {
                 shm: self.outputs.shm.as_ref().map(|s| &s.counters),
                 ros2_published: self.outputs.ros2.as_ref().map_or(0, |r| r.published),
                 last_problem: problem.as_ref(),
+                clock: &clock,
             },
         );
         self.last_report = Instant::now();
@@ -246,6 +267,11 @@ async fn serve(graph: &RosGraph, inputs: &Inputs, state: &mut NodeState) -> Resu
         None => futures::stream::pending().right_stream(),
     };
     let mut img_stream = std::pin::pin!(img_stream);
+    let clock_stream = match &inputs.clock {
+        Some(s) => s.async_stream().left_stream(),
+        None => futures::stream::pending().right_stream(),
+    };
+    let mut clock_stream = std::pin::pin!(clock_stream);
     loop {
         tokio::select! {
             Some(r) = info_stream.next() => match r {
@@ -269,6 +295,10 @@ async fn serve(graph: &RosGraph, inputs: &Inputs, state: &mut NodeState) -> Resu
                     Err(e) => state.pipeline.note_undecodable(Input::Image, format!("{e:?}")),
                 }
                 state.emit()?;
+            },
+            Some(r) = clock_stream.next() => match r {
+                Ok((m, _)) => state.sim_time = Some(Some(m.clock)),
+                Err(e) => state.pipeline.note_undecodable(Input::Clock, format!("{e:?}")),
             },
             _ = tick.tick() => state.on_tick(graph),
             _ = shutdown.requested() => return Ok(()),
