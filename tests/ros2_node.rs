@@ -278,5 +278,8 @@ fn sim_time_diagnostics_follow_a_cyclone_clock() {
     let (ok, out) = in_netns("node_simtime.sh", &[]);
     assert!(ok, "{out}");
     assert!(out.contains("simtime "), "{out}");
-    println!("{}", out.lines().find(|l| l.starts_with("simtime")).unwrap_or(""));
+    println!(
+        "{}",
+        out.lines().find(|l| l.starts_with("simtime")).unwrap_or("")
+    );
 }
