@@ -360,6 +360,9 @@ fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
     }
 }
 
+/// How long `replay --publish ros2|both` stays after its last message.
+const ROS2_LINGER: Duration = Duration::from_secs(1);
+
 /// Replays `log` through a pipeline built from `params`, writing to `out` when given.
 pub fn replay_log(
     log: &InputLog,
@@ -419,6 +422,11 @@ pub fn replay_log(
     })?;
     pipeline.finish();
     outputs.emit(&mut pipeline, |_| {})?;
+    if ros2.is_some() {
+        // Reliable subscribers may still be repairing the last samples (a lost datagram is
+        // resent on their acknack); leaving at once would drop them with the participant.
+        std::thread::sleep(ROS2_LINGER);
+    }
     progress.finish_and_clear();
     let mut summary = summarise(outcome, start, pipeline, outputs, ros2)?;
     summary.topics = seen_topics;
