@@ -49,6 +49,8 @@ impl SynthCamera {
                     ..CameraInfo::default()
                 }
             };
+        // The same 1280 x 1024 sensor under two equidistant lens models.
+        let fisheye = |d| pinhole(1280, 1024, 330.0, 331.0, 642.0, 510.0, "equidistant", d);
         match self {
             SynthCamera::Kitti => pinhole(
                 1242,
@@ -80,28 +82,10 @@ impl SynthCamera {
                 "plumb_bob",
                 vec![0.2079662, -0.5861383, 0.0007223, 0.0010480, 0.4985699],
             ),
-            SynthCamera::Fisheye => pinhole(
-                1280,
-                1024,
-                330.0,
-                331.0,
-                642.0,
-                510.0,
-                "equidistant",
-                // theta_d rises to 2.92 before its fold at theta 2.98; the corners need 2.49.
-                vec![0.02, -0.003, 0.0005, -0.00005],
-            ),
-            SynthCamera::FisheyeFold => pinhole(
-                1280,
-                1024,
-                330.0,
-                331.0,
-                642.0,
-                510.0,
-                "equidistant",
-                // theta_d peaks at 2.42 (theta 2.38): the corners, at 2.49, lie past the fold.
-                vec![0.05, -0.01, 0.002, -0.0003],
-            ),
+            // theta_d rises to 2.92 before its fold at theta 2.98; the corners need 2.49.
+            SynthCamera::Fisheye => fisheye(vec![0.02, -0.003, 0.0005, -0.00005]),
+            // theta_d peaks at 2.42 (theta 2.38): the corners, at 2.49, lie past the fold.
+            SynthCamera::FisheyeFold => fisheye(vec![0.05, -0.01, 0.002, -0.0003]),
             SynthCamera::Binned => {
                 let mut i = pinhole(
                     1280,
