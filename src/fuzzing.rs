@@ -86,6 +86,7 @@ pub fn mcap_input(data: &[u8]) {
         start_offset: Default::default(),
         topics: Vec::new(),
         clock_hz: None,
+        loop_until: None,
     };
     let _ = replay_log(&log, None, &params, &RosArgs::default(), &opts);
 }

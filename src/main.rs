@@ -52,7 +52,11 @@ enum Command {
     /// Channels, counts, rates and a decoded encoding of an MCAP file.
     Inspect { file: PathBuf },
     /// Run the ROS 2 node.
-    Run,
+    Run {
+        /// A managed node (REP-2002): starts unconfigured, driven by ~/change_state.
+        #[arg(long)]
+        lifecycle: bool,
+    },
     /// Record topics from the ROS 2 graph into an MCAP file (rosbag2-compatible).
     Record {
         #[arg(long)]
@@ -145,6 +149,10 @@ struct ReplayArgs {
     /// Play only these topics (the log's names; as `ros2 bag play --topics`).
     #[arg(long, num_args = 1..)]
     topics: Vec<String>,
+    /// Play again from the start until SIGINT/SIGTERM (needs --publish); the output file
+    /// holds the first pass.
+    #[arg(long = "loop")]
+    looping: bool,
     /// With --publish ros2|both: publish /clock at log time, HZ times a second (default 40).
     #[arg(long, num_args = 0..=1, default_missing_value = "40", value_name = "HZ")]
     clock: Option<f64>,
@@ -197,8 +205,12 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         start_offset,
         topics,
         clock,
+        looping,
         ..
     } = args;
+    if *looping && matches!(publish, Publish::None) {
+        return Err(usage("--loop needs --publish ros2, iceoryx2 or both"));
+    }
     if clock.is_some() && !matches!(publish, Publish::Ros2 | Publish::Both) {
         return Err(usage("--clock needs --publish ros2 or both"));
     }
@@ -233,8 +245,22 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         start_offset: std::time::Duration::from_secs_f64(*start_offset),
         topics: topics.clone(),
         clock_hz: *clock,
+        loop_until: match looping {
+            true => Some(stop_flag()?),
+            false => None,
+        },
     };
     commands::replay::run(input, out, &p, ros, &opts)
+}
+
+/// A flag SIGINT and SIGTERM set (instead of ending the process), for `replay --loop`.
+fn stop_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Failure> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, flag.clone())
+            .map_err(|e| Failure::Runtime(anyhow::anyhow!("signal handler: {e}")))?;
+    }
+    Ok(flag)
 }
 
 fn record(
@@ -316,7 +342,10 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
             duration,
             compression,
         }) => record(&cli, &ros, out, topics, *duration, *compression),
-        Some(Command::Run) | None => Ok(kpe_node::io::ros2::run(params()?, &ros)?),
+        Some(Command::Run { lifecycle }) => {
+            Ok(kpe_node::io::ros2::run(params()?, &ros, *lifecycle)?)
+        }
+        None => Ok(kpe_node::io::ros2::run(params()?, &ros, false)?),
     }
 }
 

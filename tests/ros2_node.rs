@@ -283,3 +283,17 @@ fn sim_time_diagnostics_follow_a_cyclone_clock() {
         out.lines().find(|l| l.starts_with("simtime")).unwrap_or("")
     );
 }
+
+/// `run --lifecycle` as `ros2 lifecycle set` drives it, with both service layouts:
+/// rmw_fastrtps_cpp's (identity in inline QoS) and rmw_cyclonedds_cpp's (a 16-byte header
+/// in the payload, chosen by the node from `RMW_IMPLEMENTATION`).
+#[test]
+fn lifecycle_driven_by_a_cyclone_peer_in_both_service_layouts() {
+    for layout in ["enhanced", "cyclone"] {
+        let (ok, out) = in_netns("node_lifecycle.sh", &[("LAYOUT", layout)]);
+        assert!(ok, "{layout}: {out}");
+        let line = out.lines().find(|l| l.starts_with("lifecycle "));
+        assert!(line.is_some(), "{out}");
+        println!("{}", line.unwrap_or(""));
+    }
+}

@@ -640,3 +640,68 @@ fn shared_memory_tensors_are_the_normalised_crops() {
     );
     println!("{}", log.trim());
 }
+
+/// `replay --loop` (as `ros2 bag play --loop`): the frames come again from the first after
+/// the last, the shared-memory sequence keeps counting, SIGINT ends it with exit 0, and the
+/// output file holds one pass, byte for byte what a replay without `--loop` writes.
+#[test]
+fn replay_loop_plays_again_until_sigint_and_writes_one_pass() {
+    let dir = common::temp_dir("shm_loop");
+    let (inp, plain, looped) = (
+        dir.join("in.mcap"),
+        dir.join("plain.mcap"),
+        dir.join("loop.mcap"),
+    );
+    let (_, dets) = pinhole_log(&inp, 6);
+    let (code, _, err) = kpe(&["replay", s(&inp), "--out", s(&plain)]);
+    assert_eq!(code, 0, "{err}");
+    let svc = service("loop");
+    let settings = ShmSettings {
+        service: svc.clone(),
+        max_subscribers: 8,
+        buffer_size: 64,
+    };
+    let sub = ShmSubscriber::new(&settings, "kpe_test_loop").expect("subscriber");
+    let replay = Command::new(env!("CARGO_BIN_EXE_kpe_node"))
+        .args(["replay", s(&inp), "--out", s(&looped), "--loop"])
+        .args(["--publish", "iceoryx2", "--rate", "10", "--ros-args"])
+        .args(["-p", &format!("iceoryx2.service:={svc}")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start replay");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    let mut got = Vec::new();
+    while got.len() < 15 && std::time::Instant::now() < deadline {
+        match sub.receive().expect("receive") {
+            Some(f) => got.push((
+                f.header().sequence,
+                f.header().stamp_sec,
+                f.header().stamp_nanosec,
+            )),
+            None => sub.wait(Duration::from_millis(2)),
+        }
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &replay.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = replay.wait_with_output().expect("replay ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert_eq!(got.len(), 15, "frames over two and a half passes: {got:?}");
+    for (i, (seq, sec, nsec)) in got.iter().enumerate() {
+        let det = &dets[i % dets.len()];
+        assert_eq!(*seq, i as u64, "sequence keeps counting across passes");
+        assert_eq!(
+            (*sec, *nsec),
+            (det.header.stamp.sec, det.header.stamp.nanosec)
+        );
+    }
+    let (a, b) = (
+        std::fs::read(&plain).expect("plain"),
+        std::fs::read(&looped).expect("loop"),
+    );
+    assert!(a == b, "the looped output differs from one pass");
+}

@@ -92,6 +92,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         start_offset: Default::default(),
         topics: Vec::new(),
         clock_hz: None,
+        loop_until: None,
     };
 
     let (read_decode_s, _) = best_of(3, || {

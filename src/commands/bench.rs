@@ -268,6 +268,7 @@ fn replay_rois_per_s() -> anyhow::Result<f64> {
         start_offset: Default::default(),
         topics: Vec::new(),
         clock_hz: None,
+        loop_until: None,
     };
     let mut best = 0.0f64;
     for _ in 0..3 {

@@ -48,6 +48,7 @@ pub fn run(dir: &Path) -> CmdResult {
         start_offset: Default::default(),
         topics: Vec::new(),
         clock_hz: None,
+        loop_until: None,
     };
     let summary = replay_log(&log, Some(&out), &params, &RosArgs::default(), &opts)?;
     drop(log);

@@ -3,6 +3,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
@@ -45,9 +47,22 @@ pub struct ReplayOptions {
     pub topics: Vec<String>,
     /// With `ros2`: publish `/clock` at log time, this many times per second (`--clock`).
     pub clock_hz: Option<f64>,
+    /// `--loop`: play again from the start until this flag is set (by SIGINT or SIGTERM).
+    pub loop_until: Option<Arc<AtomicBool>>,
 }
 
 impl ReplayOptions {
+    fn looping(&self) -> bool {
+        self.loop_until.is_some()
+    }
+
+    /// With `--loop`: a signal came, so the current pass ends now.
+    fn stop_requested(&self) -> bool {
+        self.loop_until
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+
     /// Whether `m` is played: on a selected topic, and not before the start offset from
     /// `first` (the log's first log time).
     fn plays(&self, m: &mcap::Message<'_>, first: u64) -> bool {
@@ -289,6 +304,14 @@ impl Pacer {
         }
     }
 
+    /// A new pass of `--loop`: paced from now, without the delay.
+    fn restart(&mut self) {
+        self.delay = Duration::ZERO;
+        self.delayed = true;
+        self.start = Instant::now();
+        self.first_log_time = None;
+    }
+
     /// Sleeps until the message at `log_time` is due, calling `tick` with each clock tick's
     /// log time on the way.
     fn wait_for(&mut self, log_time: u64, mut tick: impl FnMut(u64)) {
@@ -363,6 +386,89 @@ fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
 /// How long `replay --publish ros2|both` stays after its last message.
 const ROS2_LINGER: Duration = Duration::from_secs(1);
 
+/// One replay's moving parts, message by message.
+struct Playback<'a> {
+    opts: &'a ReplayOptions,
+    topics: Topics,
+    pipeline: Pipeline,
+    outputs: Outputs,
+    ros2: Option<Ros2Replay>,
+    pacer: Pacer,
+    passthrough: Passthrough,
+    progress: ProgressBar,
+    checked: BTreeSet<u16>,
+    seen_topics: BTreeMap<String, String>,
+    consumed: u64,
+    first_log_time: Option<u64>,
+}
+
+impl Playback<'_> {
+    fn message(&mut self, m: &mcap::Message<'_>) -> Result<(), Failure> {
+        if self.opts.stop_requested()
+            || !self
+                .opts
+                .plays(m, *self.first_log_time.get_or_insert(m.log_time))
+        {
+            return Ok(());
+        }
+        if self.checked.insert(m.channel.id) {
+            self.check(&m.channel)?;
+        }
+        let ros2 = &mut self.ros2;
+        self.pacer.wait_for(m.log_time, |t| {
+            if let Some(r) = ros2.as_mut() {
+                r.publish_clock(t);
+            }
+        });
+        self.passthrough.write(&mut self.outputs, m)?;
+        if let Some(r) = self.ros2.as_mut().filter(|_| self.opts.publish_inputs) {
+            r.publish_input(&m.channel, &m.data);
+        }
+        feed(&mut self.pipeline, &self.topics, m);
+        self.outputs.emit(&mut self.pipeline, |_| {})?;
+        self.consumed += m.data.len() as u64;
+        if self.consumed > 1 << 20 {
+            self.progress.inc(std::mem::take(&mut self.consumed));
+        }
+        Ok(())
+    }
+
+    /// A channel's first message: its type must be what its topic asks for.
+    fn check(&mut self, ch: &mcap::Channel<'_>) -> Result<(), Failure> {
+        let t = &self.topics;
+        let want = [
+            (&t.camera_info, CameraInfo::TYPE_NAME),
+            (&t.detections, Detection2DArray::TYPE_NAME),
+            (&t.image, Image::TYPE_NAME),
+        ];
+        check_channel(ch, &want).map_err(Failure::Runtime)?;
+        let ty = ch
+            .schema
+            .as_ref()
+            .map_or("(no schema)", |s| s.name.as_str());
+        self.seen_topics.insert(ch.topic.clone(), ty.to_string());
+        Ok(())
+    }
+
+    /// The end of a pass: waiting frames go out. With `--loop` and no signal yet, the next
+    /// pass starts (`true`); the output file holds the first pass only.
+    fn end_pass(&mut self) -> Result<bool, Failure> {
+        self.pipeline.finish();
+        self.outputs.emit(&mut self.pipeline, |_| {})?;
+        if !self.opts.looping() || self.opts.stop_requested() {
+            return Ok(false);
+        }
+        if let Some(file) = self.outputs.mcap.take() {
+            file.writer.finish().map_err(OutputError::from)?;
+        }
+        self.passthrough.on = false;
+        self.pipeline.restart();
+        self.pacer.restart();
+        self.first_log_time = None;
+        Ok(true)
+    }
+}
+
 /// Replays `log` through a pipeline built from `params`, writing to `out` when given.
 pub fn replay_log(
     log: &InputLog,
@@ -372,64 +478,40 @@ pub fn replay_log(
     opts: &ReplayOptions,
 ) -> Result<ReplaySummary, Failure> {
     let topics = Topics::new(params, ros);
-    let mut pipeline = wiring::pipeline(params).map_err(Failure::usage)?;
-    let (mut outputs, mut ros2) = open_outputs(log, out, params, ros, opts, &topics)?;
-    let progress = progress_bar(opts, log)?;
-    let mut pacer = Pacer::new(opts);
-    let mut passthrough = Passthrough {
-        on: opts.passthrough,
-        ..Passthrough::default()
+    let pipeline = wiring::pipeline(params).map_err(Failure::usage)?;
+    let (outputs, ros2) = open_outputs(log, out, params, ros, opts, &topics)?;
+    let mut play = Playback {
+        opts,
+        topics,
+        pipeline,
+        outputs,
+        ros2,
+        pacer: Pacer::new(opts),
+        passthrough: Passthrough {
+            on: opts.passthrough,
+            ..Passthrough::default()
+        },
+        progress: progress_bar(opts, log)?,
+        checked: BTreeSet::new(),
+        seen_topics: BTreeMap::new(),
+        consumed: 0,
+        first_log_time: None,
     };
-    let want = [
-        (&topics.camera_info, CameraInfo::TYPE_NAME),
-        (&topics.detections, Detection2DArray::TYPE_NAME),
-        (&topics.image, Image::TYPE_NAME),
-    ];
-    let mut checked = BTreeSet::new();
-    let mut seen_topics = BTreeMap::new();
-    let mut consumed: u64 = 0;
     let start = Instant::now();
-    let mut first_log_time = None;
-    let outcome = log.for_each_message(|m| -> Result<(), Failure> {
-        if !opts.plays(m, *first_log_time.get_or_insert(m.log_time)) {
-            return Ok(());
+    let outcome = loop {
+        let outcome = log.for_each_message(|m| play.message(m))?;
+        if !play.end_pass()? {
+            break outcome;
         }
-        if checked.insert(m.channel.id) {
-            check_channel(&m.channel, &want).map_err(Failure::Runtime)?;
-            let ty = m
-                .channel
-                .schema
-                .as_ref()
-                .map_or("(no schema)", |s| s.name.as_str());
-            seen_topics.insert(m.channel.topic.clone(), ty.to_string());
-        }
-        pacer.wait_for(m.log_time, |t| {
-            if let Some(r) = ros2.as_mut() {
-                r.publish_clock(t);
-            }
-        });
-        passthrough.write(&mut outputs, m)?;
-        if let Some(r) = ros2.as_mut().filter(|_| opts.publish_inputs) {
-            r.publish_input(&m.channel, &m.data);
-        }
-        feed(&mut pipeline, &topics, m);
-        outputs.emit(&mut pipeline, |_| {})?;
-        consumed += m.data.len() as u64;
-        if consumed > 1 << 20 {
-            progress.inc(std::mem::take(&mut consumed));
-        }
-        Ok(())
-    })?;
-    pipeline.finish();
-    outputs.emit(&mut pipeline, |_| {})?;
-    if ros2.is_some() {
+    };
+    if play.ros2.is_some() {
         // Reliable subscribers may still be repairing the last samples (a lost datagram is
         // resent on their acknack); leaving at once would drop them with the participant.
         std::thread::sleep(ROS2_LINGER);
     }
-    progress.finish_and_clear();
-    let mut summary = summarise(outcome, start, pipeline, outputs, ros2)?;
-    summary.topics = seen_topics;
+    play.progress.finish_and_clear();
+    let mut summary = summarise(outcome, start, play.pipeline, play.outputs, play.ros2)?;
+    summary.topics = play.seen_topics;
     Ok(summary)
 }
 

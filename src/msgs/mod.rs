@@ -10,6 +10,7 @@ pub mod diagnostic_msgs;
 pub mod foxglove_msgs;
 pub mod geometry_msgs;
 pub mod kpe_msgs;
+pub mod lifecycle_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
@@ -60,6 +61,7 @@ ros_message! {
     foxglove_msgs::TextAnnotation => "foxglove_msgs/msg/TextAnnotation",
     foxglove_msgs::ImageAnnotations => "foxglove_msgs/msg/ImageAnnotations",
     rosgraph_msgs::Clock => "rosgraph_msgs/msg/Clock",
+    lifecycle_msgs::TransitionEvent => "lifecycle_msgs/msg/TransitionEvent",
     kpe_msgs::RoiEncoding => "kpe_msgs/msg/RoiEncoding",
     kpe_msgs::RoiEncodingArray => "kpe_msgs/msg/RoiEncodingArray",
 }

@@ -39,6 +39,8 @@ pub struct FrameAssembler {
     queue_size: usize,
     need_image: bool,
     latest_info: Option<Arc<CameraInfo>>,
+    /// The `camera_info_url` calibration, used until a camera info arrives.
+    fallback_info: Option<Arc<CameraInfo>>,
     /// Camera infos by stamp (exact policy only), oldest first.
     infos: VecDeque<Arc<CameraInfo>>,
     images: VecDeque<Image>,
@@ -64,6 +66,7 @@ impl FrameAssembler {
             queue_size: queue_size.max(1) as usize,
             need_image,
             latest_info: None,
+            fallback_info: None,
             infos: VecDeque::new(),
             images: VecDeque::new(),
             pending: VecDeque::new(),
@@ -83,8 +86,10 @@ impl FrameAssembler {
 
     /// Uses `info` when no CameraInfo message arrives (parameter `camera_info_url`).
     pub fn set_fallback_camera_info(&mut self, info: CameraInfo) {
+        let info = Arc::new(info);
+        self.fallback_info = Some(info.clone());
         if self.latest_info.is_none() {
-            self.latest_info = Some(Arc::new(info));
+            self.latest_info = Some(info);
         }
     }
 
@@ -138,6 +143,17 @@ impl FrameAssembler {
     /// No more input: frames still waiting are released if complete, else dropped.
     pub fn finish(&mut self) {
         self.finished = true;
+    }
+
+    /// The input starts over (`replay --loop`): queues emptied, stamps may begin again
+    /// from the start. A camera info given by `camera_info_url` stays.
+    pub fn restart(&mut self) {
+        self.latest_info = self.fallback_info.clone();
+        self.infos.clear();
+        self.images.clear();
+        self.pending.clear();
+        self.last_emitted = None;
+        self.finished = false;
     }
 
     fn info_for(&self, stamp: i64) -> (Option<Arc<CameraInfo>>, bool) {

@@ -267,6 +267,11 @@ impl Pipeline {
         self.assembler.finish();
     }
 
+    /// The input starts over (`replay --loop`): an empty assembler, counters kept.
+    pub fn restart(&mut self) {
+        self.assembler.restart();
+    }
+
     /// Encodes the next complete frame into the pipeline's own blocks, if any. Frames that
     /// cannot be encoded (bad calibration) are counted and skipped.
     pub fn next_frame(&mut self) -> Option<&EncodedFrame> {

@@ -284,3 +284,72 @@ class ListParametersResponse(IdlStruct, typename=ros("rcl_interfaces", "ListPara
 @dataclass
 class Clock(IdlStruct, typename=ros("rosgraph_msgs", "Clock")):
     clock: Time = field(default_factory=Time)
+
+
+# lifecycle_msgs (run --lifecycle)
+@final
+@dataclass
+class State(IdlStruct, typename=ros("lifecycle_msgs", "State")):
+    id: uint8 = 0
+    label: str = ""
+
+
+@final
+@dataclass
+class Transition(IdlStruct, typename=ros("lifecycle_msgs", "Transition")):
+    id: uint8 = 0
+    label: str = ""
+
+
+@final
+@dataclass
+class TransitionDescription(IdlStruct, typename=ros("lifecycle_msgs", "TransitionDescription")):
+    transition: Transition = field(default_factory=Transition)
+    start_state: State = field(default_factory=State)
+    goal_state: State = field(default_factory=State)
+
+
+@final
+@dataclass
+class TransitionEvent(IdlStruct, typename=ros("lifecycle_msgs", "TransitionEvent")):
+    timestamp: uint64 = 0
+    transition: Transition = field(default_factory=Transition)
+    start_state: State = field(default_factory=State)
+    goal_state: State = field(default_factory=State)
+
+
+def lifecycle_services(cyclone_header):
+    """The lifecycle_msgs service types, {service: (Request, Response)}. With
+    `cyclone_header`, each starts with the 16-byte header rmw_cyclonedds_cpp puts in the
+    payload (the client GUID's last 8 bytes, the sequence number as int32 high, uint32 low),
+    which the server echoes before its reply. Built here, once per run, because both layouts
+    share one DDS type name."""
+    import types
+
+    head = [("guid", array[uint8, 8], lambda: [0] * 8), ("seq_high", int32, int), ("seq_low", uint32, int)]
+    head = head if cyclone_header else []
+    empty = [("structure_needs_at_least_one_member", uint8, int)]
+
+    def struct(srv, part, fields):
+        fields = head + fields
+
+        def body(ns):
+            ns["__annotations__"] = {k: t for k, t, _ in fields}
+            for k, _, d in fields:
+                ns[k] = field(default_factory=d)
+        cls = types.new_class(f"{srv}_{part}", (IdlStruct,), {"typename": ros("lifecycle_msgs", f"{srv}_{part}", "srv")}, body)
+        return final(dataclass(cls))
+
+    transitions = [("available_transitions", sequence[TransitionDescription], list)]
+    return {
+        "change_state": (struct("ChangeState", "Request", [("transition", Transition, Transition)]),
+                         struct("ChangeState", "Response", [("success", bool, bool)])),
+        "get_state": (struct("GetState", "Request", empty),
+                      struct("GetState", "Response", [("current_state", State, State)])),
+        "get_available_states": (struct("GetAvailableStates", "Request", empty),
+                                 struct("GetAvailableStates", "Response", [("available_states", sequence[State], list)])),
+        "get_available_transitions": (struct("GetAvailableTransitions", "Request", empty),
+                                      struct("GetAvailableTransitions", "Response", transitions)),
+        "get_transition_graph": (struct("GetTransitionGraph", "Request", empty),
+                                 struct("GetTransitionGraph", "Response", transitions)),
+    }

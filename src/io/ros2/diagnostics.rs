@@ -20,6 +20,18 @@ pub struct Snapshot<'a> {
     pub last_problem: Option<&'a Problem>,
     /// Which clock stamps the report (`use_sim_time`), as the inputs status shows it.
     pub clock: &'a str,
+    /// A managed node's lifecycle (`None` without `--lifecycle`).
+    pub lifecycle: Option<Managed>,
+    /// Whether inputs are processed (false: a managed node that is inactive).
+    pub active: bool,
+}
+
+/// A managed node's state and what its lifecycle dropped.
+#[derive(Debug, Clone, Copy)]
+pub struct Managed {
+    pub state: &'static str,
+    pub dropped_inactive: u64,
+    pub unreadable_requests: u64,
 }
 
 /// What the node saw since the last report, and the totals.
@@ -81,6 +93,18 @@ impl DiagnosticsState {
         };
         let mut inputs = self.input_status(node, &p);
         inputs.values.push(kv("clock", now.clock));
+        match now.lifecycle {
+            None => inputs.values.push(kv("lifecycle", "unmanaged")),
+            Some(m) => inputs.values.extend([
+                kv("lifecycle", m.state),
+                kv("inputs dropped while inactive", m.dropped_inactive),
+                kv("unreadable lifecycle requests", m.unreadable_requests),
+            ]),
+        }
+        if !now.active {
+            inputs.level = DiagnosticStatus::OK;
+            inputs.message = "inactive: inputs are dropped until activate".to_string();
+        }
         self.latencies_us.sort_by(f64::total_cmp);
         let encoding = encoding_status(node, &p, &self.latencies_us, now.last_problem);
         let outputs = output_status(node, now);
@@ -126,6 +150,22 @@ impl DiagnosticsState {
             ),
         ];
         status(level, "inputs", node, message, values)
+    }
+}
+
+/// A managed node's report while unconfigured: no inputs or outputs are open yet.
+pub fn unconfigured(node: &str, header: Header, clock: &str) -> DiagnosticArray {
+    let values = vec![kv("lifecycle", "unconfigured"), kv("clock", clock)];
+    let message = "unconfigured: no inputs or outputs open".to_string();
+    DiagnosticArray {
+        header,
+        status: vec![status(
+            DiagnosticStatus::OK,
+            "lifecycle",
+            node,
+            message,
+            values,
+        )],
     }
 }
 
@@ -234,6 +274,8 @@ mod tests {
             ros2_published: published,
             last_problem: problem,
             clock: "wall",
+            lifecycle: None,
+            active: true,
         }
     }
 

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use ros2_client::{
     Context, ContextOptions, CreateError, MessageTypeName, Name, Node, NodeCreateError, NodeName,
-    NodeOptions, Publisher, QosProfile, Subscription,
+    NodeOptions, Publisher, QosProfile, ServiceMapping, Subscription,
     qos::{Durability, History, Reliability, WhenFull},
 };
 use serde::Serialize;
@@ -70,6 +70,20 @@ pub fn domain_id() -> Result<u16, GraphError> {
             _ => Err(GraphError::BadDomain(s)),
         },
         Err(_) => Ok(0),
+    }
+}
+
+/// The service wire layout the peers' RMW expects, from `RMW_IMPLEMENTATION` as every
+/// ROS 2 process learns its RMW: rmw_cyclonedds_cpp puts a 16-byte request header in the
+/// payload (ros2-client's `Cyclone`); rmw_fastrtps_cpp, rmw_connextdds and the default
+/// carry the request's identity in inline QoS (`Enhanced`).
+pub fn service_mapping() -> ServiceMapping {
+    match std::env::var("RMW_IMPLEMENTATION")
+        .as_deref()
+        .map(str::trim)
+    {
+        Ok("rmw_cyclonedds_cpp") => ServiceMapping::Cyclone,
+        _ => ServiceMapping::Enhanced,
     }
 }
 

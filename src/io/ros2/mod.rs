@@ -3,6 +3,8 @@
 
 pub mod diagnostics;
 pub mod graph;
+pub mod lifecycle_machine;
+mod lifecycle_services;
 pub mod node;
 mod raw_cdr;
 #[cfg(feature = "mcap")]

@@ -2,16 +2,26 @@
 //! shared outputs (`/kpe/encodings`, shared memory); `/diagnostics` at 1 Hz; parameters
 //! through ros2-client's parameter services. Everything runs on one tokio thread, so the
 //! pipeline needs no lock; parameter sets reach it through a small shared slot.
+//!
+//! With `--lifecycle` the node is managed (REP-2002): its inputs and outputs exist from
+//! `configure` to `cleanup`, inputs are processed only while `active` (counted and dropped
+//! while `inactive`), and `shutdown` from any state ends the process with exit 0.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
-use ros2_client::{NodeOptions, Publisher, Subscription, ros2::LogLevel as RosLogLevel, rosout};
+use ros2_client::{
+    MessageInfo, NodeOptions, Publisher, ReadResult, RmwRequestId, Subscription,
+    ros2::LogLevel as RosLogLevel, rosout,
+};
 use thiserror::Error;
 
-use super::diagnostics::{DiagnosticsState, Snapshot};
-use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos};
+use super::diagnostics;
+use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
+use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos, service_mapping};
+use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
+use super::lifecycle_services::{Call, Calls, Lifecycle};
 use super::ros_output::RosOutput;
 use super::ros_params;
 use super::runtime::{Shutdown, block_on};
@@ -27,8 +37,8 @@ use crate::msgs::std_msgs::Header;
 use crate::msgs::vision_msgs::Detection2DArray;
 use crate::pipeline::{Input, Pipeline, Problem};
 
-/// How long outputs get to drain after the last frame on shutdown.
-const SHUTDOWN_LINGER: Duration = Duration::from_millis(300);
+/// How long outputs (and a `shutdown` reply) get to drain before the process ends.
+const SHUTDOWN_LINGER: Duration = Duration::from_millis(500);
 
 #[derive(Debug, Error)]
 pub enum NodeError {
@@ -120,28 +130,68 @@ impl Inputs {
     }
 }
 
-/// Everything the loop changes.
+/// What lives as long as the process: the parameters, the topics, `/diagnostics`.
+struct Shell {
+    slot: SharedSlot,
+    topics: Topics,
+    diag_pub: Publisher<DiagnosticArray>,
+    use_sim_time: bool,
+}
+
+impl Shell {
+    /// The parameters now, a pending set applied.
+    fn parameters(&self) -> Parameters {
+        let mut s = self.slot.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(next) = s.pending.take() {
+            s.current = next;
+        }
+        s.current.clone()
+    }
+
+    /// A managed node's 1 Hz report while unconfigured.
+    fn report_unconfigured(&self) {
+        let (stamp, clock) = match self.use_sim_time {
+            false => (now_stamp(), "wall"),
+            true => (
+                Time::default(),
+                "use_sim_time: /clock is read once configured",
+            ),
+        };
+        let header = Header {
+            stamp,
+            frame_id: String::new(),
+        };
+        let _ = self
+            .diag_pub
+            .publish(diagnostics::unconfigured(NODE_NAME, header, clock));
+    }
+}
+
+/// Everything the loop of a configured node changes.
 struct NodeState {
     pipeline: Pipeline,
     outputs: Outputs,
     diag: DiagnosticsState,
-    diag_pub: Publisher<DiagnosticArray>,
-    slot: SharedSlot,
     start: Instant,
     last_detections: Option<Instant>,
     last_report: Instant,
     last_logged_problem: Option<Problem>,
     /// With `use_sim_time`: the latest `/clock` (`None` until one arrives).
     sim_time: Option<Option<Time>>,
+    /// Inputs reach the pipeline only while this holds (a managed node's `active`).
+    active: bool,
+    /// Inputs dropped while inactive.
+    discarded: u64,
+}
+
+/// What a configured node's loop ends with.
+enum Exit {
+    Cleanup,
+    Shutdown,
 }
 
 impl NodeState {
-    fn new(
-        graph: &mut RosGraph,
-        params: &Parameters,
-        topics: &Topics,
-        slot: SharedSlot,
-    ) -> Result<Self, NodeError> {
+    fn new(graph: &mut RosGraph, params: &Parameters, topics: &Topics) -> Result<Self, NodeError> {
         let mut outputs = Outputs::default();
         outputs.shm = wiring::shm_publisher(params, params.transport_iceoryx2)?;
         if params.transport_ros2 {
@@ -151,13 +201,13 @@ impl NodeState {
             pipeline: wiring::pipeline(params)?,
             outputs,
             diag: DiagnosticsState::default(),
-            diag_pub: graph.publisher("/diagnostics", DiagnosticArray::TYPE_NAME, RELIABLE_10)?,
-            slot,
             start: Instant::now(),
             last_detections: None,
             last_report: Instant::now(),
             last_logged_problem: None,
             sim_time: params.use_sim_time.then_some(None),
+            active: false,
+            discarded: 0,
         })
     }
 
@@ -174,15 +224,108 @@ impl NodeState {
         Ok(())
     }
 
+    /// Whether an input goes to the pipeline; an inactive node counts and drops it.
+    fn accepts(&mut self) -> bool {
+        if !self.active {
+            self.discarded += 1;
+        }
+        self.active
+    }
+
+    fn on_info(&mut self, r: ReadResult<(CameraInfo, MessageInfo)>) {
+        if self.accepts() {
+            match r {
+                Ok((m, _)) => self.pipeline.push_camera_info(m),
+                Err(e) => self
+                    .pipeline
+                    .note_undecodable(Input::CameraInfo, format!("{e:?}")),
+            }
+        }
+    }
+
+    fn on_detections(
+        &mut self,
+        r: ReadResult<(Detection2DArray, MessageInfo)>,
+    ) -> Result<(), NodeError> {
+        if !self.accepts() {
+            return Ok(());
+        }
+        self.last_detections = Some(Instant::now());
+        match r {
+            Ok((m, _)) => {
+                let now = self.now_ns();
+                self.pipeline.push_detections(m, now)
+            }
+            Err(e) => self
+                .pipeline
+                .note_undecodable(Input::Detections, format!("{e:?}")),
+        }
+        self.emit()
+    }
+
+    fn on_image(&mut self, r: ReadResult<(Image, MessageInfo)>) -> Result<(), NodeError> {
+        if !self.accepts() {
+            return Ok(());
+        }
+        match r {
+            Ok((m, _)) => self.pipeline.push_image(m),
+            Err(e) => self
+                .pipeline
+                .note_undecodable(Input::Image, format!("{e:?}")),
+        }
+        self.emit()
+    }
+
+    /// `/clock` is read in every configured state: diagnostics are stamped with it.
+    fn on_clock(&mut self, r: ReadResult<(Clock, MessageInfo)>) {
+        match r {
+            Ok((m, _)) => self.sim_time = Some(Some(m.clock)),
+            Err(e) => self
+                .pipeline
+                .note_undecodable(Input::Clock, format!("{e:?}")),
+        }
+    }
+
+    /// A lifecycle request while configured: activate, deactivate, cleanup or shutdown.
+    fn on_call(&mut self, lc: &Lifecycle, call: Call) -> Option<Exit> {
+        let (id, edge) = lc.answer(call)?;
+        let exit = match edge.goal {
+            ACTIVATING => {
+                self.active = true;
+                None
+            }
+            DEACTIVATING => {
+                self.active = false;
+                None
+            }
+            CLEANINGUP => Some(Exit::Cleanup),
+            _ => Some(Exit::Shutdown),
+        };
+        lc.complete(id, edge, Outcome::Success);
+        exit
+    }
+
     fn problem(&self) -> Option<Problem> {
         self.outputs
             .problem()
             .or_else(|| self.pipeline.last_problem.clone())
     }
 
+    /// The stamp of a report, and how the inputs status names the clock.
+    fn report_clock(&self) -> (Time, String) {
+        match self.sim_time {
+            None => (now_stamp(), "wall".to_string()),
+            Some(Some(t)) => (t, format!("/clock ({}.{:09})", t.sec, t.nanosec)),
+            Some(None) => (
+                Time::default(),
+                "use_sim_time: no /clock message yet".to_string(),
+            ),
+        }
+    }
+
     /// The 1 Hz work: pending parameter sets, `/diagnostics`, and a new problem to rosout.
-    fn on_tick(&mut self, graph: &RosGraph) {
-        if let Ok(mut s) = self.slot.lock()
+    fn on_tick(&mut self, graph: &RosGraph, shell: &Shell, lc: Option<&Lifecycle>) {
+        if let Ok(mut s) = shell.slot.lock()
             && let Some(next) = s.pending.take()
         {
             self.pipeline.set_config(&next.pipeline_config());
@@ -191,14 +334,12 @@ impl NodeState {
         self.diag
             .set_since_detections(self.last_detections.map(|t| t.elapsed()));
         let problem = self.problem();
-        let (stamp, clock) = match self.sim_time {
-            None => (now_stamp(), "wall".to_string()),
-            Some(Some(t)) => (t, format!("/clock ({}.{:09})", t.sec, t.nanosec)),
-            Some(None) => (
-                Time::default(),
-                "use_sim_time: no /clock message yet".to_string(),
-            ),
-        };
+        let (stamp, clock) = self.report_clock();
+        let lifecycle = lc.map(|l| Managed {
+            state: l.current().1,
+            dropped_inactive: self.discarded,
+            unreadable_requests: l.unreadable(),
+        });
         let report = self.diag.report(
             NODE_NAME,
             Header {
@@ -212,10 +353,12 @@ impl NodeState {
                 ros2_published: self.outputs.ros2.as_ref().map_or(0, |r| r.published),
                 last_problem: problem.as_ref(),
                 clock: &clock,
+                lifecycle,
+                active: self.active,
             },
         );
         self.last_report = Instant::now();
-        let _ = self.diag_pub.publish(report);
+        let _ = shell.diag_pub.publish(report);
         if problem != self.last_logged_problem {
             if let Some(p) = &problem {
                 rosout!(graph.node, RosLogLevel::Warn, "{p}");
@@ -225,40 +368,152 @@ impl NodeState {
     }
 }
 
-/// Runs the node until SIGINT or SIGTERM.
-pub fn run(params: Parameters, ros: &RosArgs) -> Result<(), NodeError> {
-    block_on(run_async(params, ros))
+/// Runs the node until SIGINT or SIGTERM, or, `managed`, a `shutdown` transition.
+pub fn run(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(), NodeError> {
+    block_on(run_async(params, ros, managed))
 }
 
-async fn run_async(params: Parameters, ros: &RosArgs) -> Result<(), NodeError> {
+async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(), NodeError> {
     let slot = Arc::new(Mutex::new(ParamSlot {
         current: params.clone(),
         pending: None,
     }));
     let mut graph = RosGraph::new(ros, NODE_NAME, parameter_options(&params, &slot))?;
-    let topics = Topics::new(&params, ros);
-    let inputs = Inputs::new(&mut graph, &topics, &params)?;
-    let mut state = NodeState::new(&mut graph, &params, &topics, slot)?;
-    rosout!(
-        graph.node,
-        RosLogLevel::Info,
-        "{} started: {} -> {}{}",
-        graph.node.fully_qualified_name(),
-        topics.detections,
-        topics.output,
-        if state.outputs.shm.is_some() {
-            " and iceoryx2"
-        } else {
-            ""
-        }
-    );
-    serve(&graph, &inputs, &mut state).await?;
+    let shell = Shell {
+        slot,
+        topics: Topics::new(&params, ros),
+        diag_pub: graph.publisher("/diagnostics", DiagnosticArray::TYPE_NAME, RELIABLE_10)?,
+        use_sim_time: params.use_sim_time,
+    };
+    let mut shutdown = Shutdown::new()?;
+    if managed {
+        let lc = Lifecycle::new(&mut graph, service_mapping())?;
+        log_started(&graph, &shell.topics, "managed, unconfigured");
+        return run_managed(&mut graph, &shell, &mut shutdown, &lc).await;
+    }
+    let inputs = Inputs::new(&mut graph, &shell.topics, &params)?;
+    let mut state = NodeState::new(&mut graph, &params, &shell.topics)?;
+    state.active = true;
+    let shm = if state.outputs.shm.is_some() {
+        "and iceoryx2"
+    } else {
+        ""
+    };
+    log_started(&graph, &shell.topics, shm);
+    let mut calls: Calls<'_> = Box::pin(futures::stream::pending());
+    let mut live = Live {
+        shell: &shell,
+        shutdown: &mut shutdown,
+        lc: None,
+        calls: &mut calls,
+    };
+    serve(&graph, &mut live, &inputs, &mut state).await?;
     shut_down(&graph, &mut state).await
 }
 
-/// The main loop: inputs into the pipeline, frames out, the tick, until a signal.
-async fn serve(graph: &RosGraph, inputs: &Inputs, state: &mut NodeState) -> Result<(), NodeError> {
-    let mut shutdown = Shutdown::new()?;
+fn log_started(graph: &RosGraph, topics: &Topics, note: &str) {
+    rosout!(
+        graph.node,
+        RosLogLevel::Info,
+        "{} started: {} -> {} {}",
+        graph.node.fully_qualified_name(),
+        topics.detections,
+        topics.output,
+        note
+    );
+}
+
+/// What every loop selects on besides the inputs: the signals and the lifecycle requests.
+struct Live<'a, 'c> {
+    shell: &'a Shell,
+    shutdown: &'a mut Shutdown,
+    lc: Option<&'a Lifecycle>,
+    calls: &'a mut Calls<'c>,
+}
+
+/// A managed node: unconfigured until `configure`, then configured until `cleanup` (back to
+/// unconfigured) or `shutdown`.
+async fn run_managed(
+    graph: &mut RosGraph,
+    shell: &Shell,
+    shutdown: &mut Shutdown,
+    lc: &Lifecycle,
+) -> Result<(), NodeError> {
+    let mut calls = lc.calls();
+    let mut live = Live {
+        shell,
+        shutdown,
+        lc: Some(lc),
+        calls: &mut calls,
+    };
+    loop {
+        let Some((id, edge)) = idle(&mut live, lc).await else {
+            return Ok(());
+        };
+        if edge.goal == SHUTTINGDOWN {
+            lc.complete(id, edge, Outcome::Success);
+            tokio::time::sleep(SHUTDOWN_LINGER).await;
+            return Ok(());
+        }
+        let Some((inputs, mut state)) = configure(graph, shell, lc, id, edge) else {
+            continue;
+        };
+        match serve(graph, &mut live, &inputs, &mut state).await? {
+            // Dropping the inputs and the state closes the subscriptions and outputs.
+            Exit::Cleanup => continue,
+            Exit::Shutdown => return shut_down(graph, &mut state).await,
+        }
+    }
+}
+
+/// Unconfigured: the services and a 1 Hz diagnostic until `configure` or `shutdown`
+/// (`None`: a signal).
+async fn idle(live: &mut Live<'_, '_>, lc: &Lifecycle) -> Option<(RmwRequestId, &'static Edge)> {
+    let mut tick = tokio::time::interval(Duration::from_secs(1));
+    loop {
+        tokio::select! {
+            Some(call) = live.calls.next() => if let Some(req) = lc.answer(call) {
+                return Some(req);
+            },
+            _ = tick.tick() => live.shell.report_unconfigured(),
+            _ = live.shutdown.requested() => return None,
+        }
+    }
+}
+
+/// `configure`: opens the inputs and outputs with the parameters as they are now.
+fn configure(
+    graph: &mut RosGraph,
+    shell: &Shell,
+    lc: &Lifecycle,
+    id: RmwRequestId,
+    edge: &Edge,
+) -> Option<(Inputs, NodeState)> {
+    let params = shell.parameters();
+    let opened = Inputs::new(graph, &shell.topics, &params)
+        .map_err(NodeError::from)
+        .and_then(|inputs| Ok((inputs, NodeState::new(graph, &params, &shell.topics)?)));
+    match opened {
+        Ok(configured) => {
+            lc.complete(id, edge, Outcome::Success);
+            Some(configured)
+        }
+        Err(e) => {
+            rosout!(graph.node, RosLogLevel::Error, "configure failed: {e}");
+            lc.complete(id, edge, Outcome::Failure);
+            None
+        }
+    }
+}
+
+/// The main loop: inputs into the pipeline, frames out, the tick, lifecycle requests, until
+/// a signal, `cleanup` or `shutdown`.
+async fn serve(
+    graph: &RosGraph,
+    live: &mut Live<'_, '_>,
+    inputs: &Inputs,
+    state: &mut NodeState,
+) -> Result<Exit, NodeError> {
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     let mut info_stream = std::pin::pin!(inputs.info.async_stream());
     let mut det_stream = std::pin::pin!(inputs.detections.async_stream());
@@ -272,36 +527,20 @@ async fn serve(graph: &RosGraph, inputs: &Inputs, state: &mut NodeState) -> Resu
         None => futures::stream::pending().right_stream(),
     };
     let mut clock_stream = std::pin::pin!(clock_stream);
+    let (shell, lc) = (live.shell, live.lc);
     loop {
         tokio::select! {
-            Some(r) = info_stream.next() => match r {
-                Ok((m, _)) => state.pipeline.push_camera_info(m),
-                Err(e) => state.pipeline.note_undecodable(Input::CameraInfo, format!("{e:?}")),
-            },
-            Some(r) = det_stream.next() => {
-                state.last_detections = Some(Instant::now());
-                match r {
-                    Ok((m, _)) => {
-                        let now = state.now_ns();
-                        state.pipeline.push_detections(m, now)
-                    }
-                    Err(e) => state.pipeline.note_undecodable(Input::Detections, format!("{e:?}")),
+            Some(r) = info_stream.next() => state.on_info(r),
+            Some(r) = det_stream.next() => state.on_detections(r)?,
+            Some(r) = img_stream.next() => state.on_image(r)?,
+            Some(r) = clock_stream.next() => state.on_clock(r),
+            Some(call) = live.calls.next() => {
+                if let Some(exit) = lc.and_then(|lc| state.on_call(lc, call)) {
+                    return Ok(exit);
                 }
-                state.emit()?;
             },
-            Some(r) = img_stream.next() => {
-                match r {
-                    Ok((m, _)) => state.pipeline.push_image(m),
-                    Err(e) => state.pipeline.note_undecodable(Input::Image, format!("{e:?}")),
-                }
-                state.emit()?;
-            },
-            Some(r) = clock_stream.next() => match r {
-                Ok((m, _)) => state.sim_time = Some(Some(m.clock)),
-                Err(e) => state.pipeline.note_undecodable(Input::Clock, format!("{e:?}")),
-            },
-            _ = tick.tick() => state.on_tick(graph),
-            _ = shutdown.requested() => return Ok(()),
+            _ = tick.tick() => state.on_tick(graph, shell, lc),
+            _ = live.shutdown.requested() => return Ok(Exit::Shutdown),
         }
     }
 }
