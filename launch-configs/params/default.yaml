@@ -95,7 +95,7 @@ kpe_encoder:
       max_frame_bytes: 268435456
       # 1024..1099511627776. Largest input message or MCAP record accepted.
       max_message_bytes: 268435456
-    # bool. Stamp diagnostics from /clock (rosgraph_msgs/msg/Clock), subscribed at start-up; output stamps are always the inputs'.
+    # bool. Stamp diagnostics and rosout from /clock (rosgraph_msgs/msg/Clock) and give rates per simulated second; subscribed at start-up (managed: at configure); output stamps are always the inputs'.
     use_sim_time: false
     annotations:
       # bool. start-up. Write /kpe/annotations (foxglove_msgs/msg/ImageAnnotations: each ROI's outline and label) next to the encodings; replay and demo default to true.

@@ -377,7 +377,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
         use_sim_time,
         Kind::Bool,
         RUNTIME,
-        "Stamp diagnostics from /clock (rosgraph_msgs/msg/Clock), subscribed at start-up; output stamps are always the inputs'."
+        "Stamp diagnostics and rosout from /clock (rosgraph_msgs/msg/Clock) and give rates per simulated second; subscribed at start-up (managed: at configure); output stamps are always the inputs'."
     ),
     row!(
         "annotations.enabled",

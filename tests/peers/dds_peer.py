@@ -304,39 +304,60 @@ def clock(timeout):
 def simtime(secs):
     """Against a node run with use_sim_time: its first diagnostics say no /clock came yet;
     then /clock runs at ten times wall speed from 1000 s, and the diagnostics' stamps follow
-    it (within a tick of the latest clock sent), far from wall time."""
+    it (within a tick of the latest clock sent), far from wall time. Detections at 10 Hz of
+    wall time with a bad camera info (fx 0): the detections rate is per simulated second (about 1),
+    and the warning they cause reaches /rosout stamped on the clock."""
     dp = DomainParticipant()
     qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1),
               Policy.DataRepresentation(use_cdrv0_representation=True))
     w = DataWriter(dp, Topic(dp, "rt/clock", T.Clock), qos=qos)
+    det_w = DataWriter(dp, Topic(dp, "rt/detections", T.Detection2DArray), qos=RELIABLE)
+    info_w = DataWriter(dp, Topic(dp, "rt/camera/camera_info", T.CameraInfo), qos=RELIABLE)
     diag = DataReader(dp, Topic(dp, "rt/diagnostics", T.DiagnosticArray), qos=KEEP_ALL)
+    rosout = DataReader(dp, Topic(dp, "rt/rosout", T.Log), qos=KEEP_ALL)
 
-    def clock_value(m):
-        return next((v.value for st in m.status for v in st.values if v.key == "clock"), None)
+    def value(m, key):
+        return next((v.value for st in m.status for v in st.values if v.key == key), None)
 
     before = []
     wait_until("diagnostics before any /clock", lambda: before.extend(valid(diag.take(N=10))) or before, 30)
-    note = clock_value(before[0])
+    note = value(before[0], "clock")
     assert note == "use_sim_time: no /clock message yet", note
     assert before[0].header.stamp.sec == 0, before[0].header.stamp
-    wait_until("kpe_node's /clock subscription", lambda: w.get_matched_subscriptions())
-    start, sent, stamps = time.monotonic(), [], []
+    wait_until("kpe_node's /clock subscription", lambda: w.get_matched_subscriptions() and det_w.get_matched_subscriptions()
+               and info_w.get_matched_subscriptions())
+    bad = camera_info(T.Time(sec=1000))
+    bad.k[0] = 0.0  # fx 0: every frame skipped for a bad calibration, a warning to /rosout
+    info_w.write(bad)
+    start, sent, stamps, logs, i = time.monotonic(), [], [], [], 0
     while time.monotonic() - start < secs:
         t = 1000.0 + 10.0 * (time.monotonic() - start)
         w.write(T.Clock(clock=T.Time(sec=int(t), nanosec=int((t % 1) * 1e9))))
         sent.append((time.monotonic(), t))
+        if i % 5 == 0 and time.monotonic() - start > 1.0:
+            det_w.write(detections(T.Time(sec=int(t), nanosec=0), i, 2))
+        i += 1
         for m in valid(diag.take(N=10)):
-            stamps.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, clock_value(m)))
+            stamps.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, value(m, "clock"), value(m, "detections rate (Hz)")))
+        logs += [l for l in rosout.take(N=100) if hasattr(l, "msg")]
         time.sleep(0.02)
     assert stamps, "no diagnostics while /clock ran"
-    sim = [(s, c) for s, c in stamps if c and c.startswith("/clock")]
+    sim = [(s, c, r) for s, c, r in stamps if c and c.startswith("/clock")]
     assert len(sim) >= secs - 2, stamps
-    for s, c in sim:
+    for s, c, _ in sim:
         # Within the last 1.5 s of wall time of what was sent: 15 s of this clock.
         assert 1000.0 <= s <= sent[-1][1] and s >= 1000.0, (s, c)
         assert f"{int(s)}." in c, (s, c)
+    # Detections came at 10 per wall second, 1 per simulated second.
+    rates = [float(r) for _, _, r in sim[2:-1]]
+    assert rates and all(0.3 <= r <= 2.5 for r in rates), sim
+    warned = [l for l in logs if l.level == 30]
+    assert warned, [l.msg for l in logs]
+    for l in warned:
+        assert 1000 <= l.stamp.sec <= sent[-1][1], (l.stamp, l.msg)
     print(f"simtime {len(sim)} diagnostics on /clock, stamps {sim[0][0]:.2f} .. {sim[-1][0]:.2f}; "
-          f"clock sent up to {sent[-1][1]:.2f}", flush=True)
+          f"clock sent up to {sent[-1][1]:.2f}; detections rates {rates} per simulated second; "
+          f"rosout warning stamped {warned[0].stamp.sec}.{warned[0].stamp.nanosec:09d}", flush=True)
 
 
 def listen(n_enc, n_det, timeout, frames=None):

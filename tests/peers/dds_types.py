@@ -353,3 +353,15 @@ def lifecycle_services(cyclone_header):
         "get_transition_graph": (struct("GetTransitionGraph", "Request", empty),
                                  struct("GetTransitionGraph", "Response", transitions)),
     }
+
+
+@final
+@dataclass
+class Log(IdlStruct, typename=ros("rcl_interfaces", "Log")):
+    stamp: Time = field(default_factory=Time)
+    level: uint8 = 0
+    name: str = ""
+    msg: str = ""
+    file: str = ""
+    function: str = ""
+    line: uint32 = 0

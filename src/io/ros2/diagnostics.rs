@@ -333,4 +333,33 @@ mod tests {
         assert_eq!(r.status[0].level, DiagnosticStatus::ERROR);
         assert_eq!(r.status[1].level, DiagnosticStatus::OK);
     }
+    #[test]
+    fn an_inactive_node_says_so_instead_of_warning() {
+        let mut d = DiagnosticsState::default();
+        let c = Counters::default();
+        let mut s = snap(&c, 0, None);
+        s.active = false;
+        s.lifecycle = Some(Managed {
+            state: "inactive",
+            dropped_inactive: 7,
+            unreadable_requests: 0,
+        });
+        let r = d.report("kpe_encoder", Header::default(), Duration::from_secs(1), &s);
+        let inputs = &r.status[0];
+        assert_eq!(inputs.level, DiagnosticStatus::OK);
+        assert!(inputs.message.starts_with("inactive"), "{}", inputs.message);
+        let get = |k: &str| {
+            inputs
+                .values
+                .iter()
+                .find(|v| v.key == k)
+                .map(|v| v.value.clone())
+        };
+        assert_eq!(get("lifecycle").as_deref(), Some("inactive"));
+        assert_eq!(get("inputs dropped while inactive").as_deref(), Some("7"));
+        let u = unconfigured("kpe_encoder", Header::default(), "wall");
+        assert_eq!(u.status.len(), 1);
+        assert_eq!(u.status[0].name, "kpe_encoder: lifecycle");
+        assert_eq!(u.status[0].values[0].value, "unconfigured");
+    }
 }

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use futures::StreamExt;
 use ros2_client::{
     MessageInfo, NodeOptions, Publisher, ReadResult, RmwRequestId, Subscription,
-    ros2::LogLevel as RosLogLevel, rosout,
+    ros2::LogLevel as RosLogLevel, rosout::RosoutRaw,
 };
 use thiserror::Error;
 
@@ -60,6 +60,28 @@ fn now_stamp() -> Time {
     Time {
         sec: d.as_secs().min(i32::MAX as u64) as i32,
         nanosec: d.subsec_nanos(),
+    }
+}
+
+/// A line to `/rosout`, stamped as the diagnostics are (wall time, or with `use_sim_time`
+/// the latest `/clock`): ros2-client's `rosout!` always stamps wall time.
+fn log(graph: &RosGraph, stamp: Time, level: RosLogLevel, msg: &str) {
+    graph.node.rosout_raw(
+        ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
+        level,
+        graph.node.base_name(),
+        msg,
+        file!(),
+        "kpe_node",
+        line!(),
+    );
+}
+
+/// The stamp before any `/clock` is read: wall time, or 0 with `use_sim_time`.
+fn first_stamp(use_sim_time: bool) -> Time {
+    match use_sim_time {
+        false => now_stamp(),
+        true => Time::default(),
     }
 }
 
@@ -178,6 +200,8 @@ struct NodeState {
     last_logged_problem: Option<Problem>,
     /// With `use_sim_time`: the latest `/clock` (`None` until one arrives).
     sim_time: Option<Option<Time>>,
+    /// The `/clock` of the last report, for rates per simulated second.
+    last_report_sim: Option<Time>,
     /// Inputs reach the pipeline only while this holds (a managed node's `active`).
     active: bool,
     /// Inputs dropped while inactive.
@@ -206,6 +230,7 @@ impl NodeState {
             last_report: Instant::now(),
             last_logged_problem: None,
             sim_time: params.use_sim_time.then_some(None),
+            last_report_sim: None,
             active: false,
             discarded: 0,
         })
@@ -323,6 +348,21 @@ impl NodeState {
         }
     }
 
+    /// The time since the last report, on `/clock` when it ran between them (rates are
+    /// then per simulated second, as diagnostic_updater's on a simulated node clock).
+    fn report_period(&mut self) -> Duration {
+        let now = self.sim_time.flatten();
+        let sim = match (now, self.last_report_sim) {
+            (Some(t), Some(before)) => u64::try_from(t.as_nanos() - before.as_nanos()).ok(),
+            _ => None,
+        };
+        self.last_report_sim = now;
+        match sim {
+            Some(ns) if ns > 0 => Duration::from_nanos(ns),
+            _ => self.last_report.elapsed(),
+        }
+    }
+
     /// The 1 Hz work: pending parameter sets, `/diagnostics`, and a new problem to rosout.
     fn on_tick(&mut self, graph: &RosGraph, shell: &Shell, lc: Option<&Lifecycle>) {
         if let Ok(mut s) = shell.slot.lock()
@@ -335,6 +375,7 @@ impl NodeState {
             .set_since_detections(self.last_detections.map(|t| t.elapsed()));
         let problem = self.problem();
         let (stamp, clock) = self.report_clock();
+        let period = self.report_period();
         let lifecycle = lc.map(|l| Managed {
             state: l.current().1,
             dropped_inactive: self.discarded,
@@ -346,7 +387,7 @@ impl NodeState {
                 stamp,
                 frame_id: String::new(),
             },
-            self.last_report.elapsed(),
+            period,
             &Snapshot {
                 counters: self.pipeline.counters(),
                 shm: self.outputs.shm.as_ref().map(|s| &s.counters),
@@ -361,7 +402,7 @@ impl NodeState {
         let _ = shell.diag_pub.publish(report);
         if problem != self.last_logged_problem {
             if let Some(p) = &problem {
-                rosout!(graph.node, RosLogLevel::Warn, "{p}");
+                log(graph, stamp, RosLogLevel::Warn, &p.to_string());
             }
             self.last_logged_problem = problem;
         }
@@ -388,7 +429,7 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
     let mut shutdown = Shutdown::new()?;
     if managed {
         let lc = Lifecycle::new(&mut graph, service_mapping())?;
-        log_started(&graph, &shell.topics, "managed, unconfigured");
+        log_started(&graph, &shell, "managed, unconfigured");
         return run_managed(&mut graph, &shell, &mut shutdown, &lc).await;
     }
     let inputs = Inputs::new(&mut graph, &shell.topics, &params)?;
@@ -399,7 +440,7 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
     } else {
         ""
     };
-    log_started(&graph, &shell.topics, shm);
+    log_started(&graph, &shell, shm);
     let mut calls: Calls<'_> = Box::pin(futures::stream::pending());
     let mut live = Live {
         shell: &shell,
@@ -411,15 +452,18 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
     shut_down(&graph, &mut state).await
 }
 
-fn log_started(graph: &RosGraph, topics: &Topics, note: &str) {
-    rosout!(
-        graph.node,
-        RosLogLevel::Info,
-        "{} started: {} -> {} {}",
+fn log_started(graph: &RosGraph, shell: &Shell, note: &str) {
+    let msg = format!(
+        "{} started: {} -> {} {note}",
         graph.node.fully_qualified_name(),
-        topics.detections,
-        topics.output,
-        note
+        shell.topics.detections,
+        shell.topics.output,
+    );
+    log(
+        graph,
+        first_stamp(shell.use_sim_time),
+        RosLogLevel::Info,
+        &msg,
     );
 }
 
@@ -499,7 +543,13 @@ fn configure(
             Some(configured)
         }
         Err(e) => {
-            rosout!(graph.node, RosLogLevel::Error, "configure failed: {e}");
+            let stamp = first_stamp(shell.use_sim_time);
+            log(
+                graph,
+                stamp,
+                RosLogLevel::Error,
+                &format!("configure failed: {e}"),
+            );
             lc.complete(id, edge, Outcome::Failure);
             None
         }
@@ -550,12 +600,8 @@ async fn shut_down(graph: &RosGraph, state: &mut NodeState) -> Result<(), NodeEr
     state.pipeline.finish();
     state.emit()?;
     let c = state.pipeline.counters();
-    rosout!(
-        graph.node,
-        RosLogLevel::Info,
-        "shutting down after {} frames",
-        c.frames_out
-    );
+    let msg = format!("shutting down after {} frames", c.frames_out);
+    log(graph, state.report_clock().0, RosLogLevel::Info, &msg);
     tokio::time::sleep(SHUTDOWN_LINGER).await;
     let published = state.outputs.ros2.as_ref().map_or(0, |r| r.published);
     eprintln!(
