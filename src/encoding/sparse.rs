@@ -6,7 +6,7 @@
 
 use super::fast_atan::{atan_unit, atan_unit_f32, atan2};
 use super::{EncodeStats, EncodingKind, EncodingParams, OutputLenError, SparsePoints, check_len};
-use crate::geometry::{CameraModel, PixelBox};
+use crate::geometry::{CameraModel, PixelBox, PointLanes};
 
 /// Sines, cosines and angles of the ten slots.
 struct Slots {
@@ -155,6 +155,9 @@ fn sparse_batch(
     if !sparse.is_empty() {
         check_len(sparse, len * boxes.len())?;
     }
+    if params.kind == EncodingKind::Kpe && model.is_radial_tangential() {
+        return sparse_batch_radtan(model, boxes, params, angles, sparse);
+    }
     if !(model.is_pinhole() && params.kind == EncodingKind::Kpe) {
         return sparse_each(model, boxes, params, angles, sparse);
     }
@@ -195,6 +198,85 @@ fn sparse_batch(
     Ok(EncodeStats::default())
 }
 
+/// Points per batch of the radial-tangential path (five per box).
+const RT_POINTS: usize = 5 * BATCH;
+/// Slopes per batch of that path: ten per box, in slot order.
+const RT_SLOPES: usize = 10 * BATCH;
+
+/// Sparse KPE through a radial-tangential lens. The undistorted ray of a point is
+/// `(x, y, 1)`, so its angles are `atan x` and `atan y`: slopes, as for a pinhole, but ten
+/// per box (x depends on v too). The batch's 40 points are undistorted together (table start,
+/// vectorised Newton, each lane verified), then the slopes go through the pinhole lanes.
+#[inline(always)]
+fn sparse_batch_radtan(
+    model: &CameraModel,
+    boxes: &[PixelBox],
+    params: &EncodingParams,
+    angles: &mut [f32],
+    sparse: &mut [f32],
+) -> Result<EncodeStats, OutputLenError> {
+    let len = params.sparse_len();
+    let corners = params.sparse_points == SparsePoints::CenterCorners;
+    let want_sparse = !sparse.is_empty();
+    let mut stats = EncodeStats::default();
+    let (mut us, mut vs) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
+    let (mut xd, mut yd) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
+    let (mut x, mut y) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
+    let mut in_domain = [true; RT_POINTS];
+    let mut t = [0.0f64; RT_SLOPES];
+    let (mut sin, mut cos) = ([0.0f64; RT_SLOPES], [0.0f64; RT_SLOPES]);
+    let mut q = [0.0f32; RT_SLOPES];
+    let mut angle_chunks = angles.chunks_exact_mut(10);
+    let mut sparse_chunks = sparse.chunks_exact_mut(len.max(1));
+    for group in boxes.chunks(BATCH) {
+        let n = 5 * group.len();
+        for (b, (u5, v5)) in group
+            .iter()
+            .zip(us.chunks_exact_mut(5).zip(vs.chunks_exact_mut(5)))
+        {
+            for ((u, v), p) in u5.iter_mut().zip(v5.iter_mut()).zip(b.sparse_points()) {
+                (*u, *v) = p;
+            }
+        }
+        let beyond = model
+            .undistort_points(
+                &us[..n],
+                &vs[..n],
+                PointLanes {
+                    xd: &mut xd[..n],
+                    yd: &mut yd[..n],
+                    x: &mut x[..n],
+                    y: &mut y[..n],
+                    in_domain: &mut in_domain[..n],
+                },
+            )
+            .unwrap_or(0);
+        stats.points_beyond_fold += beyond;
+        for ((pair, x), y) in t.chunks_exact_mut(2).zip(&x).zip(&y) {
+            pair.copy_from_slice(&[*x, *y]);
+        }
+        pinhole_lanes(&t, &mut q, &mut sin, &mut cos);
+        for (a, out) in q
+            .chunks_exact(10)
+            .zip(angle_chunks.by_ref())
+            .take(group.len())
+        {
+            out.copy_from_slice(a);
+        }
+        if !want_sparse {
+            continue;
+        }
+        for (r, out) in (0..group.len()).zip(sparse_chunks.by_ref()) {
+            let mut sv = [0.0f64; 10];
+            let mut cv = [0.0f64; 10];
+            sv.copy_from_slice(&sin[10 * r..10 * r + 10]);
+            cv.copy_from_slice(&cos[10 * r..10 * r + 10]);
+            write_sinusoids(&sv, &cv, params, corners, out);
+        }
+    }
+    Ok(stats)
+}
+
 /// Every box through the general path (distortion, or another encoding).
 #[inline(always)]
 fn sparse_each(
@@ -226,8 +308,13 @@ fn sparse_each(
 /// Each lane's slope `t` to its f32 half-angle argument `q` (then its angle), and the f64
 /// sine and cosine of `atan t`, in loops the compiler vectorises.
 #[inline(always)]
-fn pinhole_lanes(t: &[f64; N], q: &mut [f32; N], sin: &mut [f64; N], cos: &mut [f64; N]) {
-    for i in 0..N {
+fn pinhole_lanes<const M: usize>(
+    t: &[f64; M],
+    q: &mut [f32; M],
+    sin: &mut [f64; M],
+    cos: &mut [f64; M],
+) {
+    for i in 0..M {
         // The angle in f32 (its output type): r = sqrt(1 + t^2), angle = 2 atan(t / (1 + r)).
         let t32 = t[i] as f32;
         let r32 = (1.0 + t32 * t32).sqrt();

@@ -122,6 +122,16 @@ pub const MAX_DISTORTION_COEFFICIENT: f64 = 1e6;
 /// Largest table (16 bytes a node): 4 MiB, about 40 ms to build once per calibration.
 const MAX_GUESS_NODES: f64 = 262_144.0;
 
+/// Caller-owned lanes for [`CameraModel::undistort_points`]: the normalised distorted points
+/// (scratch), the undistorted points and whether each is inside the fold, all of one length.
+pub struct PointLanes<'a> {
+    pub xd: &'a mut [f64],
+    pub yd: &'a mut [f64],
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub in_domain: &'a mut [bool],
+}
+
 /// The camera of one CameraInfo, mapping published-image pixels to rays.
 #[derive(Debug, Clone)]
 pub struct CameraModel {
@@ -323,6 +333,30 @@ impl CameraModel {
         (x.is_finite() && y.is_finite()).then_some((x, y))
     }
 
+    /// Bilinear interpolation in the guess table, extrapolated from the nearest cell for
+    /// points outside it: branch-light, for the many-point path, whose verification catches a
+    /// poor start (and a NaN one, from nodes beyond the fold).
+    #[inline(always)]
+    fn guess_clamped(&self, u: f64, v: f64) -> (f64, f64) {
+        let g = &self.guess;
+        let inv = 1.0 / g.stride;
+        let (fu, fv) = (u * inv, v * inv);
+        let cmax = g.cols.saturating_sub(2) as f64;
+        let rmax = g.rows.saturating_sub(2) as f64;
+        // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.
+        let c = fu.floor().max(0.0).min(cmax);
+        let r = fv.floor().max(0.0).min(rmax);
+        let (a, b) = (fu - c, fv - r);
+        let i = r as usize * g.cols + c as usize;
+        let cell = |k: usize| g.points.get(k).copied().unwrap_or([f64::NAN; 2]);
+        let (p00, p01) = (cell(i), cell(i + 1));
+        let (p10, p11) = (cell(i + g.cols), cell(i + g.cols + 1));
+        let lerp = |k: usize| {
+            (1.0 - b) * ((1.0 - a) * p00[k] + a * p01[k]) + b * ((1.0 - a) * p10[k] + a * p11[k])
+        };
+        (lerp(0), lerp(1))
+    }
+
     /// Newton starts for a row: the two table rows around `v` are blended once (over the
     /// columns the row spans), then each pixel interpolates along the blended row. Pixels
     /// without table support start at their distorted position.
@@ -468,6 +502,41 @@ impl CameraModel {
                 beyond
             }
         }
+    }
+
+    /// For a radial-tangential lens: the undistorted points `(x[j], y[j])` (rays
+    /// `(x, y, 1)`) of pixels `(us[j], vs[j])`, solved together in vectorised Newton steps from
+    /// the guess table, and whether each is inside the lens's fold. `None` for other lenses.
+    /// Returns the number of points beyond the fold.
+    #[inline(always)]
+    pub fn undistort_points(&self, us: &[f64], vs: &[f64], out: PointLanes<'_>) -> Option<u32> {
+        let Distortion::RadialTangential(m) = &self.distortion else {
+            return None;
+        };
+        let PointLanes {
+            xd,
+            yd,
+            x,
+            y,
+            in_domain,
+        } = out;
+        for (((((u, v), xd), yd), x), y) in us
+            .iter()
+            .zip(vs)
+            .zip(xd.iter_mut())
+            .zip(yd.iter_mut())
+            .zip(x.iter_mut())
+            .zip(y.iter_mut())
+        {
+            (*xd, *yd) = self.normalise(*u, *v);
+            (*x, *y) = self.guess_clamped(*u, *v);
+        }
+        Some(m.undistort_lanes(xd, yd, x, y, in_domain))
+    }
+
+    /// True for `plumb_bob` and `rational_polynomial` lenses (rays `(x, y, 1)`).
+    pub fn is_radial_tangential(&self) -> bool {
+        matches!(self.distortion, Distortion::RadialTangential(_))
     }
 
     /// True when the ray of a pixel depends on `u` through `x` only and on `v` through `y`

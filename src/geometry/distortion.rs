@@ -315,7 +315,12 @@ impl RadialTangential {
                     let (xi, yi) = (xs[j], ys[j]);
                     let start = (xi.is_finite() && yi.is_finite() && xi * xi + yi * yi <= r_limit2)
                         .then_some((xi, yi));
-                    let u = self.undistort_from(xds[j], yds[j], start);
+                    let mut u = self.undistort_from(xds[j], yds[j], start);
+                    if !u.in_domain && start.is_some() {
+                        // A poor start can stall Newton; the radial inverse's start is the
+                        // scalar path's, so both agree on what lies beyond the fold.
+                        u = self.undistort_from(xds[j], yds[j], None);
+                    }
                     (xs[j], ys[j], in_domain[i]) = (u.ray[0], u.ray[1], u.in_domain);
                     beyond += u32::from(!u.in_domain);
                 }

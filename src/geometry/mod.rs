@@ -8,6 +8,8 @@ mod camera_model;
 mod distortion;
 mod pixel_box;
 
-pub use camera_model::{CalibrationError, CameraModel, LensMode, Ray, RayRows, published_size};
+pub use camera_model::{
+    CalibrationError, CameraModel, LensMode, PointLanes, Ray, RayRows, published_size,
+};
 pub use distortion::{Distortion, Equidistant, RadialTangential};
 pub use pixel_box::{BoxError, PixelBox};
