@@ -155,8 +155,8 @@ fn sparse_batch(
     if !sparse.is_empty() {
         check_len(sparse, len * boxes.len())?;
     }
-    if params.kind == EncodingKind::Kpe && model.is_radial_tangential() {
-        return sparse_batch_radtan(model, boxes, params, angles, sparse);
+    if params.kind == EncodingKind::Kpe && model.is_distorted() {
+        return sparse_batch_lens(model, boxes, params, angles, sparse);
     }
     if !(model.is_pinhole() && params.kind == EncodingKind::Kpe) {
         return sparse_each(model, boxes, params, angles, sparse);
@@ -198,17 +198,18 @@ fn sparse_batch(
     Ok(EncodeStats::default())
 }
 
-/// Points per batch of the radial-tangential path (five per box).
-const RT_POINTS: usize = 5 * BATCH;
-/// Slopes per batch of that path: ten per box, in slot order.
-const RT_SLOPES: usize = 10 * BATCH;
+/// Points per batch of the lens path (five per box).
+const LENS_POINTS: usize = 5 * BATCH;
+/// Angle slots per batch of that path: ten per box, in slot order.
+const LENS_SLOTS: usize = 10 * BATCH;
 
-/// Sparse KPE through a radial-tangential lens. The undistorted ray of a point is
-/// `(x, y, 1)`, so its angles are `atan x` and `atan y`: slopes, as for a pinhole, but ten
-/// per box (x depends on v too). The batch's 40 points are undistorted together (table start,
-/// vectorised Newton, each lane verified), then the slopes go through the pinhole lanes.
+/// Sparse KPE through a distorted lens. The batch's 40 points are undistorted together
+/// (a table start, vectorised Newton steps, each lane verified), then every slot's sine,
+/// cosine and angle is computed in lanes. A radial-tangential ray is `(x, y, 1)`, so its
+/// angles are `atan x` and `atan y`, slopes as for a pinhole but ten per box (x depends on v
+/// too); a fisheye ray may point backwards, so its angles are `atan2(x, z)`, `atan2(y, z)`.
 #[inline(always)]
-fn sparse_batch_radtan(
+fn sparse_batch_lens(
     model: &CameraModel,
     boxes: &[PixelBox],
     params: &EncodingParams,
@@ -219,43 +220,23 @@ fn sparse_batch_radtan(
     let corners = params.sparse_points == SparsePoints::CenterCorners;
     let want_sparse = !sparse.is_empty();
     let mut stats = EncodeStats::default();
-    let (mut us, mut vs) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
-    let (mut xd, mut yd) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
-    let (mut x, mut y) = ([0.0f64; RT_POINTS], [0.0f64; RT_POINTS]);
-    let mut in_domain = [true; RT_POINTS];
-    let mut t = [0.0f64; RT_SLOPES];
-    let (mut sin, mut cos) = ([0.0f64; RT_SLOPES], [0.0f64; RT_SLOPES]);
-    let mut q = [0.0f32; RT_SLOPES];
+    let mut pts = LensPoints::default();
+    let (mut sin, mut cos) = ([0.0f64; LENS_SLOTS], [0.0f64; LENS_SLOTS]);
+    let mut q = [0.0f32; LENS_SLOTS];
     let mut angle_chunks = angles.chunks_exact_mut(10);
     let mut sparse_chunks = sparse.chunks_exact_mut(len.max(1));
     for group in boxes.chunks(BATCH) {
-        let n = 5 * group.len();
-        for (b, (u5, v5)) in group
-            .iter()
-            .zip(us.chunks_exact_mut(5).zip(vs.chunks_exact_mut(5)))
-        {
-            for ((u, v), p) in u5.iter_mut().zip(v5.iter_mut()).zip(b.sparse_points()) {
-                (*u, *v) = p;
-            }
+        stats.points_beyond_fold += pts.undistort(model, group);
+        let (mut a, mut z) = ([0.0f64; LENS_SLOTS], [1.0f64; LENS_SLOTS]);
+        for (p, (a2, z2)) in a.chunks_exact_mut(2).zip(z.chunks_exact_mut(2)).enumerate() {
+            a2.copy_from_slice(&[pts.x[p], pts.y[p]]);
+            z2.fill(pts.z[p]);
         }
-        let beyond = model
-            .undistort_points(
-                &us[..n],
-                &vs[..n],
-                PointLanes {
-                    xd: &mut xd[..n],
-                    yd: &mut yd[..n],
-                    x: &mut x[..n],
-                    y: &mut y[..n],
-                    in_domain: &mut in_domain[..n],
-                },
-            )
-            .unwrap_or(0);
-        stats.points_beyond_fold += beyond;
-        for ((pair, x), y) in t.chunks_exact_mut(2).zip(&x).zip(&y) {
-            pair.copy_from_slice(&[*x, *y]);
+        if model.is_equidistant() {
+            ray_lanes(&a, &z, &mut q, &mut sin, &mut cos);
+        } else {
+            pinhole_lanes(&a, &mut q, &mut sin, &mut cos);
         }
-        pinhole_lanes(&t, &mut q, &mut sin, &mut cos);
         for (a, out) in q
             .chunks_exact(10)
             .zip(angle_chunks.by_ref())
@@ -275,6 +256,81 @@ fn sparse_batch_radtan(
         }
     }
     Ok(stats)
+}
+
+/// The five points of up to `BATCH` boxes and their rays.
+struct LensPoints {
+    us: [f64; LENS_POINTS],
+    vs: [f64; LENS_POINTS],
+    xd: [f64; LENS_POINTS],
+    yd: [f64; LENS_POINTS],
+    x: [f64; LENS_POINTS],
+    y: [f64; LENS_POINTS],
+    z: [f64; LENS_POINTS],
+    in_domain: [bool; LENS_POINTS],
+}
+
+impl Default for LensPoints {
+    fn default() -> Self {
+        let zero = [0.0; LENS_POINTS];
+        Self {
+            us: zero,
+            vs: zero,
+            xd: zero,
+            yd: zero,
+            x: zero,
+            y: zero,
+            z: [1.0; LENS_POINTS],
+            in_domain: [true; LENS_POINTS],
+        }
+    }
+}
+
+impl LensPoints {
+    /// Undistorts the points of `group` (at most `BATCH` boxes); returns how many lie beyond
+    /// the fold. Lanes past the group keep their last values and are never read.
+    #[inline(always)]
+    fn undistort(&mut self, model: &CameraModel, group: &[PixelBox]) -> u32 {
+        let n = (5 * group.len()).min(LENS_POINTS);
+        let points = self.us.chunks_exact_mut(5).zip(self.vs.chunks_exact_mut(5));
+        for (b, (u5, v5)) in group.iter().zip(points) {
+            for ((u, v), p) in u5.iter_mut().zip(v5.iter_mut()).zip(b.sparse_points()) {
+                (*u, *v) = p;
+            }
+        }
+        model
+            .undistort_points(
+                &self.us[..n],
+                &self.vs[..n],
+                PointLanes {
+                    xd: &mut self.xd[..n],
+                    yd: &mut self.yd[..n],
+                    x: &mut self.x[..n],
+                    y: &mut self.y[..n],
+                    z: &mut self.z[..n],
+                    in_domain: &mut self.in_domain[..n],
+                },
+            )
+            .unwrap_or(0)
+    }
+}
+
+/// Each slot's ray components `(a, z)` (x or y, with z) to the f64 sine and cosine of its
+/// angle `atan2(a, z)`, and the angle in f32, in a loop the compiler vectorises.
+#[inline(always)]
+fn ray_lanes<const M: usize>(
+    a: &[f64; M],
+    z: &[f64; M],
+    q: &mut [f32; M],
+    sin: &mut [f64; M],
+    cos: &mut [f64; M],
+) {
+    for i in 0..M {
+        let n = (a[i] * a[i] + z[i] * z[i]).sqrt();
+        sin[i] = a[i] / n;
+        cos[i] = z[i] / n;
+        q[i] = atan2(a[i], z[i]) as f32;
+    }
 }
 
 /// Every box through the general path (distortion, or another encoding).

@@ -123,12 +123,13 @@ pub const MAX_DISTORTION_COEFFICIENT: f64 = 1e6;
 const MAX_GUESS_NODES: f64 = 262_144.0;
 
 /// Caller-owned lanes for [`CameraModel::undistort_points`]: the normalised distorted points
-/// (scratch), the undistorted points and whether each is inside the fold, all of one length.
+/// (scratch), the rays and whether each is inside the fold, all of one length.
 pub struct PointLanes<'a> {
     pub xd: &'a mut [f64],
     pub yd: &'a mut [f64],
     pub x: &'a mut [f64],
     pub y: &'a mut [f64],
+    pub z: &'a mut [f64],
     pub in_domain: &'a mut [bool],
 }
 
@@ -483,7 +484,6 @@ impl CameraModel {
                 m.undistort_lanes(xd, yd, x, y, in_domain)
             }
             Distortion::Equidistant(m) => {
-                let mut beyond = 0;
                 let RayRows {
                     xd,
                     yd,
@@ -493,50 +493,48 @@ impl CameraModel {
                     in_domain,
                     ..
                 } = rows;
-                for (j, (xd, yd)) in xd.iter().zip(yd.iter()).enumerate() {
-                    let r = m.undistort(*xd, *yd);
-                    [x[j], y[j], z[j]] = r.ray;
-                    in_domain[j] = r.in_domain;
-                    beyond += u32::from(!r.in_domain);
-                }
-                beyond
+                m.undistort_lanes(xd, yd, [x, y, z], in_domain)
             }
         }
     }
 
-    /// For a radial-tangential lens: the undistorted points `(x[j], y[j])` (rays
-    /// `(x, y, 1)`) of pixels `(us[j], vs[j])`, solved together in vectorised Newton steps from
-    /// the guess table, and whether each is inside the lens's fold. `None` for other lenses.
-    /// Returns the number of points beyond the fold.
+    /// The rays `(x[j], y[j], z[j])` of pixels `(us[j], vs[j])` and whether each is inside
+    /// the lens's fold, solved together in vectorised Newton steps from a table of starts
+    /// (`z` is 1 for a radial-tangential lens, whose `z` lane is left alone; rays are unit
+    /// vectors for a fisheye). `None` for a pinhole camera. Returns the points beyond the fold.
     #[inline(always)]
     pub fn undistort_points(&self, us: &[f64], vs: &[f64], out: PointLanes<'_>) -> Option<u32> {
-        let Distortion::RadialTangential(m) = &self.distortion else {
-            return None;
-        };
         let PointLanes {
             xd,
             yd,
             x,
             y,
+            z,
             in_domain,
         } = out;
-        for (((((u, v), xd), yd), x), y) in us
-            .iter()
-            .zip(vs)
-            .zip(xd.iter_mut())
-            .zip(yd.iter_mut())
-            .zip(x.iter_mut())
-            .zip(y.iter_mut())
-        {
+        for (((xd, yd), u), v) in xd.iter_mut().zip(yd.iter_mut()).zip(us).zip(vs) {
             (*xd, *yd) = self.normalise(*u, *v);
-            (*x, *y) = self.guess_clamped(*u, *v);
         }
-        Some(m.undistort_lanes(xd, yd, x, y, in_domain))
+        match &self.distortion {
+            Distortion::None => None,
+            Distortion::RadialTangential(m) => {
+                for (((x, y), u), v) in x.iter_mut().zip(y.iter_mut()).zip(us).zip(vs) {
+                    (*x, *y) = self.guess_clamped(*u, *v);
+                }
+                Some(m.undistort_lanes(xd, yd, x, y, in_domain))
+            }
+            Distortion::Equidistant(m) => Some(m.undistort_lanes(xd, yd, [x, y, z], in_domain)),
+        }
     }
 
-    /// True for `plumb_bob` and `rational_polynomial` lenses (rays `(x, y, 1)`).
-    pub fn is_radial_tangential(&self) -> bool {
-        matches!(self.distortion, Distortion::RadialTangential(_))
+    /// True for a lens with a distortion model (radial-tangential or fisheye).
+    pub fn is_distorted(&self) -> bool {
+        !matches!(self.distortion, Distortion::None)
+    }
+
+    /// True for a fisheye (`equidistant`) lens.
+    pub fn is_equidistant(&self) -> bool {
+        matches!(self.distortion, Distortion::Equidistant(_))
     }
 
     /// True when the ray of a pixel depends on `u` through `x` only and on `v` through `y`

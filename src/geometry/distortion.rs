@@ -333,9 +333,11 @@ impl RadialTangential {
 /// OpenCV fisheye (equidistant) distortion: `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Equidistant {
-    k: [f64; 4],
-    theta_fold: f64,
-    theta_d_fold: f64,
+    pub(super) k: [f64; 4],
+    pub(super) theta_fold: f64,
+    pub(super) theta_d_fold: f64,
+    /// Newton starts for the many-point path (see `fisheye_lanes`).
+    pub(super) starts: super::fisheye_lanes::ThetaTable,
 }
 
 impl Equidistant {
@@ -348,15 +350,17 @@ impl Equidistant {
             k,
             theta_fold: FISHEYE_THETA_CAP,
             theta_d_fold: f64::INFINITY,
+            starts: Default::default(),
         };
         model.theta_fold = find_fold(|t| model.eval(t).1, FISHEYE_THETA_CAP);
         model.theta_d_fold = model.eval(model.theta_fold).0;
+        model.starts = super::fisheye_lanes::ThetaTable::new(&model);
         model
     }
 
     /// `theta_d(theta)` and its derivative.
-    #[inline]
-    fn eval(&self, t: f64) -> (f64, f64) {
+    #[inline(always)]
+    pub(super) fn eval(&self, t: f64) -> (f64, f64) {
         let [k1, k2, k3, k4] = self.k;
         let t2 = t * t;
         let poly = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)));
@@ -368,6 +372,11 @@ impl Equidistant {
     /// 90 degrees point backwards.
     pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
         let rd = (xd * xd + yd * yd).sqrt();
+        self.undistort_radius(xd, yd, rd)
+    }
+
+    /// `undistort` for a point whose distorted radius `rd` is known.
+    pub(super) fn undistort_radius(&self, xd: f64, yd: f64, rd: f64) -> Undistorted {
         if rd == 0.0 {
             return Undistorted {
                 ray: [0.0, 0.0, 1.0],
@@ -445,7 +454,7 @@ fn find_fold(derivative: impl Fn(f64) -> f64, cap: f64) -> f64 {
 
 /// Root of an increasing function on `[0, hi]` by Newton's method kept inside a shrinking
 /// bracket (bisection when Newton would leave it). `f` returns value and derivative.
-fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64) -> f64 {
+pub(super) fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64) -> f64 {
     let (mut lo, mut hi) = (0.0, hi);
     let mut t = start.clamp(lo, hi);
     for _ in 0..200 {

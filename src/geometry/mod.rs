@@ -6,6 +6,7 @@
 
 mod camera_model;
 mod distortion;
+mod fisheye_lanes;
 mod pixel_box;
 
 pub use camera_model::{
