@@ -7,10 +7,12 @@
 //! ([`Border`]); integer channels round to nearest. Written by hand: no image crate resizes
 //! at arbitrary sample points into a caller's buffer with OpenCV's border rules.
 
+mod pixel_taps;
 mod resample;
 
 use thiserror::Error;
 
+use pixel_taps::PixelTaps;
 pub use resample::Interpolation;
 use resample::ResampleScratch;
 
@@ -261,7 +263,10 @@ impl<'a> CropSource<'a> {
         scratch: &mut CropScratch,
     ) {
         let CropScratch {
-            taps, row, gather, ..
+            taps,
+            row,
+            pixel_taps,
+            ..
         } = scratch;
         let pad = self.pad(border);
         let (lo, hi) = self.column_taps(b, shape, pad.is_some(), taps);
@@ -269,8 +274,7 @@ impl<'a> CropSource<'a> {
         let span = (hi - lo + 1) * self.format.channels();
         // Four spare floats: the vector blend reads four channels from any tap.
         row.resize(span + 4, 0.0);
-        let gathered =
-            self.format != PixelFormat::Mono16 && gather.build(taps, self.format.channels(), span);
+        let fast = pixel_taps.build(taps, self.format.channels(), row.len());
         let hm = (self.height - 1) as f64;
         for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
             let y = sample(
@@ -282,7 +286,7 @@ impl<'a> CropSource<'a> {
             );
             if let Some(pad) = pad {
                 self.vertical_pass_padded(Tap::padded(y, self.height), (lo, hi), pad, row);
-                if !(gathered && gather.blend(row, out_row)) {
+                if !(fast && pixel_taps.blend(row, out_row)) {
                     self.horizontal_pass(row, taps, out_row);
                 }
                 continue;
@@ -298,7 +302,7 @@ impl<'a> CropSource<'a> {
                 continue; // unreachable after CropSource::new's checks
             };
             self.vertical_pass(r0, r1, t.w, row);
-            if gathered && gather.blend(row, out_row) {
+            if fast && pixel_taps.blend(row, out_row) {
                 continue;
             }
             self.horizontal_pass(row, taps, out_row);
@@ -453,99 +457,8 @@ impl<'a> CropSource<'a> {
 pub struct CropScratch {
     taps: Vec<Tap>,
     row: Vec<f32>,
-    gather: GatherTaps,
+    pixel_taps: PixelTaps,
     resample: ResampleScratch,
-}
-
-/// The horizontal taps expanded to one entry per output byte (pixel x channel), for the
-/// AVX2 gather pass: eight output bytes per step, whatever the channel count.
-#[derive(Debug, Clone, Default)]
-struct GatherTaps {
-    i0: Vec<i32>,
-    i1: Vec<i32>,
-    w: Vec<f32>,
-    /// The CPU has AVX2 (checked once per crop; std caches the answer).
-    avx2: bool,
-}
-
-impl GatherTaps {
-    /// Expands `taps`; false (use the other passes) without AVX2 or if an index could
-    /// leave a row of `span` floats.
-    fn build(&mut self, taps: &[Tap], ch: usize, span: usize) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            self.avx2 = super::simd::avx2();
-        }
-        if !self.avx2 || span > i32::MAX as usize {
-            return false;
-        }
-        self.i0.clear();
-        self.i1.clear();
-        self.w.clear();
-        for t in taps {
-            if t.i0.max(t.i1) + ch > span {
-                return false;
-            }
-            for c in 0..ch {
-                self.i0.push((t.i0 + c) as i32);
-                self.i1.push((t.i1 + c) as i32);
-                self.w.push(t.w);
-            }
-        }
-        true
-    }
-
-    /// Blends one output row; false if it could not (then nothing was written).
-    fn blend(&self, row: &[f32], out: &mut [u8]) -> bool {
-        if out.len() != self.i0.len() || !self.avx2 {
-            return false;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: AVX2 is present (checked in `build`), and `build` checked that every
-            // index is inside the row; lengths were checked just above.
-            unsafe { self.blend_avx2(row, out) };
-            true
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        false
-    }
-
-    /// Same arithmetic as the scalar pass (`a + w * (b - a)`, no FMA, round to nearest even)
-    /// so every path gives the same bytes. Hand-written: gathers are not auto-vectorised.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn blend_avx2(&self, row: &[f32], out: &mut [u8]) {
-        use std::arch::x86_64::*;
-        let n = out.len();
-        let base = row.as_ptr();
-        let mut k = 0;
-        while k + 8 <= n {
-            // SAFETY: k + 8 <= n = len of i0, i1, w and out; gathered indices are < row.len().
-            unsafe {
-                let ia = _mm256_loadu_si256(self.i0.as_ptr().add(k).cast());
-                let ib = _mm256_loadu_si256(self.i1.as_ptr().add(k).cast());
-                let a = _mm256_i32gather_ps::<4>(base, ia);
-                let b = _mm256_i32gather_ps::<4>(base, ib);
-                let w = _mm256_loadu_ps(self.w.as_ptr().add(k));
-                let v = _mm256_add_ps(a, _mm256_mul_ps(w, _mm256_sub_ps(b, a)));
-                let i = _mm256_cvtps_epi32(v);
-                let p16 =
-                    _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256::<1>(i));
-                let p8 = _mm_packus_epi16(p16, p16);
-                _mm_storel_epi64(out.as_mut_ptr().add(k).cast(), p8);
-            }
-            k += 8;
-        }
-        for ((d, (&ia, &ib)), &w) in out[k..]
-            .iter_mut()
-            .zip(self.i0[k..].iter().zip(&self.i1[k..]))
-            .zip(&self.w[k..])
-        {
-            let (a, b) = (row[ia as usize], row[ib as usize]);
-            *d = round_bits(a + w * (b - a)) as u8;
-        }
-    }
 }
 
 /// One bilinear tap along an axis: the two pixels around a coordinate and the weight of the
