@@ -45,6 +45,12 @@ enum Command {
         from: String,
         #[arg(long, default_value = "/relay/detections")]
         to: String,
+        /// ROIs in each reply (the node's reply has one per box).
+        #[arg(long, default_value_t = 20)]
+        rois: usize,
+        /// A dense block of H x W (16 channels, L = 4) in each ROI of the reply.
+        #[arg(long, num_args = 2, value_names = ["H", "W"])]
+        dense: Option<Vec<u32>>,
     },
 }
 
@@ -56,7 +62,19 @@ fn run(argv: Vec<String>) -> anyhow::Result<()> {
         Command::Replay { json } => replay::run(json),
         Command::Shm { json } => shm::run(json),
         Command::Soak { frames, json } => soak::run(frames, json),
-        Command::Relay { from, to } => Ok(relay::run(&from, &to, &ros)?),
+        Command::Relay {
+            from,
+            to,
+            rois,
+            dense,
+        } => {
+            let dense = match dense.as_deref() {
+                Some([h, w]) => (*h, *w),
+                _ => (0, 0),
+            };
+            let reply = relay::Reply { rois, dense };
+            Ok(relay::run(&from, &to, &reply, &ros)?)
+        }
     }
 }
 

@@ -15,8 +15,10 @@ use kpe_node::msgs::RosMessage;
 use kpe_node::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
 use kpe_node::msgs::vision_msgs::Detection2DArray;
 
-/// The reply: 20 ROIs of sparse KPE with L = 4, as the benchmark's node sends.
-fn canned_reply() -> RoiEncodingArray {
+/// The reply: `rois` ROIs of sparse KPE with L = 4 and, when `dense` is `(h, w)` with both
+/// above 0, an h x w dense block each, the shape the benchmark's node sends.
+fn canned_reply(rois: usize, (h, w): (u32, u32)) -> RoiEncodingArray {
+    let dense_channels = if h > 0 && w > 0 { 16 } else { 0 };
     RoiEncodingArray {
         encoding: "kpe".into(),
         dense_layout: "chw".into(),
@@ -25,22 +27,32 @@ fn canned_reply() -> RoiEncodingArray {
             RoiEncoding {
                 angles: vec![0.0; 10],
                 sparse: vec![0.0; 80],
+                dense_channels,
+                dense_height: h,
+                dense_width: w,
+                dense: vec![0.0; dense_channels as usize * h as usize * w as usize],
                 ..RoiEncoding::default()
             };
-            20
+            rois
         ],
         ..RoiEncodingArray::default()
     }
 }
 
-pub fn run(from: &str, to: &str, ros: &RosArgs) -> Result<(), NodeError> {
+/// What the relay answers with.
+pub struct Reply {
+    pub rois: usize,
+    pub dense: (u32, u32),
+}
+
+pub fn run(from: &str, to: &str, reply: &Reply, ros: &RosArgs) -> Result<(), NodeError> {
     block_on(async {
         let mut graph = RosGraph::new(ros, "kpe_relay", NodeOptions::new())?;
         let sub: Subscription<Detection2DArray> =
             graph.subscription(from, Detection2DArray::TYPE_NAME, RELIABLE_10)?;
         let publisher: Publisher<RawCdr> =
             graph.publisher(to, RoiEncodingArray::TYPE_NAME, RELIABLE_10)?;
-        let canned = canned_reply();
+        let canned = canned_reply(reply.rois, reply.dense);
         let mut cdr = Vec::new();
         let mut stream = std::pin::pin!(sub.async_stream());
         let mut shutdown = Shutdown::new()?;

@@ -10,6 +10,8 @@ usage:
   dds_peer.py simtime SECS     /clock at 10x wall time into a use_sim_time node; diagnostics follow
   dds_peer.py clock SECS       receive /clock, print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
+  dds_peer.py load TOPIC BOXES RATE SECS   BOXES-box detections at RATE Hz for SECS s; replies
+                               on TOPIC counted and timed ("load ... sent S got G p50 P p99 Q")
 """
 
 import json
@@ -278,6 +280,64 @@ def latency(n, topic):
     print(f"{topic} p50 {times[len(times) // 2]:.1f} p99 {times[int(len(times) * 0.99)]:.1f}", flush=True)
 
 
+def load(topic, boxes, rate, secs):
+    """The load benchmark's peer: detections of `boxes` boxes at `rate` Hz for `secs` seconds
+    (one message built up front, only its stamp changed, so the peer's own cost stays low),
+    each reply on `topic` matched to its send time by the header stamp. Prints one line."""
+    from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+
+    import struct
+    from types import SimpleNamespace as NS
+
+    def stamp_only(data, has_header=True, use_version_2=None):
+        # The reply's header stamp, read straight from the CDR (after the 4-byte encapsulation
+        # header; its second byte says the byte order), so decoding 1.6 MB replies in Python
+        # does not become the benchmark's limit. Content is checked by the node tests.
+        sec, nsec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+        return NS(header=NS(stamp=NS(sec=sec, nanosec=nsec)))
+
+    T.RoiEncodingArray.deserialize = staticmethod(stamp_only)
+    p = Peer()
+    r = p.reader("rt" + topic, T.RoiEncodingArray, KEEP_ALL)
+    # The relay takes no camera info: wait for the detections and the replies only.
+    wait_until("the replier", lambda: p.det_w.get_matched_subscriptions() and r.get_matched_publications())
+    base = time.time_ns()
+    p.info_w.write(camera_info(T.Time(sec=base // 10**9, nanosec=base % 10**9)))
+    time.sleep(0.5)
+    msg = detections(T.Time(sec=0, nanosec=0), 0, boxes)
+    ws = WaitSet(p.dp)
+    ws.attach(ReadCondition(r, SampleState.Any | ViewState.Any | InstanceState.Any))
+    sent, lat = {}, []
+
+    def drain():
+        for m in r.take(N=100):
+            if hasattr(m, "header"):
+                k = (m.header.stamp.sec, m.header.stamp.nanosec)
+                if k in sent:
+                    lat.append((time.perf_counter() - sent.pop(k)) * 1e6)
+
+    n = max(1, int(rate * secs))
+    start = time.perf_counter()
+    for i in range(n):
+        t = base + (i + 1) * 1_000_000  # distinct stamps, 1 ms apart, after the camera info
+        msg.header.stamp = T.Time(sec=t // 10**9, nanosec=t % 10**9)
+        sent[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = time.perf_counter()
+        p.det_w.write(msg)
+        due = start + (i + 1) / rate
+        while (left := due - time.perf_counter()) > 0:
+            ws.wait(duration(microseconds=int(left * 1e6) + 1))
+            drain()
+    sending = time.perf_counter() - start
+    end = time.perf_counter() + 3.0
+    while sent and time.perf_counter() < end:
+        ws.wait(duration(milliseconds=50))
+        drain()
+    lat.sort()
+    q = lambda f: lat[min(len(lat) - 1, int(len(lat) * f))] if lat else float("nan")
+    print(f"load {topic} boxes {boxes} rate {rate:g} sent {n} got {len(lat)} "
+          f"p50 {q(0.5):.0f} p99 {q(0.99):.0f} sent_at {n / sending:.1f}", flush=True)
+
+
 def clock(timeout):
     """Receives /clock (best effort, as ROS 2's clock QoS) until nothing came for 2 s after
     the first message, or `timeout`; prints the count, the wall-time rate and the log times."""
@@ -411,5 +471,7 @@ if __name__ == "__main__":
         listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)
     elif mode == "latency":
         latency(int(sys.argv[2]), sys.argv[3])
+    elif mode == "load":
+        load(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]))
     else:
         sys.exit(__doc__)
