@@ -84,7 +84,7 @@ struct CompressionArgs {
     /// Chunk compression of the output file.
     #[arg(long, value_enum, default_value_t = CompressionArg::Zstd)]
     compression: CompressionArg,
-    /// Compression level: zstd 1..=22, lz4 1..=16; 0 (the default) is the compressor's own.
+    /// Compression level: zstd 1..=22, lz4 1..=16; 0 (the default) is rosbag2's (zstd 1).
     #[arg(long, default_value_t = 0)]
     compression_level: u32,
 }

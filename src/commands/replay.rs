@@ -13,7 +13,9 @@ use serde::Serialize;
 
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs};
-use crate::io::mcap::{InputLog, QosProfile, ReadOutcome, Ros2McapWriter, WriterOptions};
+use crate::io::mcap::{
+    BackgroundWriter, InputLog, QosProfile, ReadOutcome, Ros2McapWriter, WriterOptions,
+};
 use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
 use crate::io::wiring::{self, Topics};
 use crate::io::{McapOutput, OutputError, Outputs};
@@ -211,7 +213,7 @@ fn open_outputs(
     let mut outputs = Outputs::default();
     outputs.shm = wiring::shm_publisher(params, opts.iceoryx2).map_err(anyhow::Error::from)?;
     if let Some(p) = out {
-        let mut writer = Ros2McapWriter::create_with(p, &opts.output)?;
+        let mut writer = BackgroundWriter::spawn(Ros2McapWriter::create_with(p, &opts.output)?)?;
         let channel = writer.add_channel(
             &topics.output,
             RoiEncodingArray::TYPE_NAME,

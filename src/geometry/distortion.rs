@@ -453,10 +453,14 @@ fn find_fold(derivative: impl Fn(f64) -> f64, cap: f64) -> f64 {
 }
 
 /// Root of an increasing function on `[0, hi]` by Newton's method kept inside a shrinking
-/// bracket (bisection when Newton would leave it). `f` returns value and derivative.
+/// bracket. `f` returns value and derivative. A step that would leave the bracket, or that
+/// is not under half the step before last, is a bisection instead: near a fold the
+/// derivative is small and plain Newton can bounce between the bracket's two ends, each
+/// bounce shrinking it by almost nothing (found by the round-trip property test).
 pub(super) fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64) -> f64 {
     let (mut lo, mut hi) = (0.0, hi);
     let mut t = start.clamp(lo, hi);
+    let (mut step, mut step_before) = (hi - lo, hi - lo);
     for _ in 0..200 {
         let (v, dv) = f(t);
         if v == 0.0 {
@@ -467,11 +471,15 @@ pub(super) fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64
         } else {
             hi = t;
         }
-        let mut next = t - v / dv;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - t).abs() <= 1e-17 * t.abs().max(1e-300) || hi - lo <= f64::EPSILON * hi {
+        let newton = t - v / dv;
+        let next = if newton > lo && newton < hi && (2.0 * v).abs() <= (step_before * dv).abs() {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        step_before = step;
+        step = (next - t).abs();
+        if step <= 1e-17 * t.abs().max(1e-300) || hi - lo <= f64::EPSILON * hi {
             return next;
         }
         t = next;
@@ -499,6 +507,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn fisheye_near_its_fold_converges_instead_of_bouncing() {
+        // Found by the round-trip property: from the start theta = rd, plain Newton bounced
+        // between the two ends of its bracket (the derivative is 0.12 there) for all 200
+        // iterations and returned theta ~ rd, which distorts to 2.66, not 2.39.
+        let m = Equidistant::new(&[
+            0.010489051931381615,
+            0.009301742209851142,
+            0.0009494171461164146,
+            -0.0004000763791776195,
+        ]);
+        let (xd, yd) = (-965.5 / 452.3962976842813, -484.7 / 452.3962976842813);
+        let u = m.undistort(xd, yd);
+        assert!(u.in_domain);
+        let theta = u.ray[2].acos();
+        let rd = xd.hypot(yd);
+        assert!((m.eval(theta).0 - rd).abs() < 1e-12, "theta {theta}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use thiserror::Error;
 #[cfg(feature = "iceoryx2")]
 use crate::io::iceoryx2::ShmPublisher;
 #[cfg(feature = "mcap")]
-use crate::io::mcap::{Ros2McapWriter, WriterError};
+use crate::io::mcap::{BackgroundWriter, WriterError};
 #[cfg(feature = "ros2")]
 use crate::io::ros2::RosOutput;
 use crate::msgs::encode_into;
@@ -20,7 +20,8 @@ use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem, annotations_in
 /// The output MCAP file and the channel the encodings go to.
 #[cfg(feature = "mcap")]
 pub struct McapOutput {
-    pub writer: Ros2McapWriter,
+    /// On its own thread: chunk compression runs on the second core.
+    pub writer: BackgroundWriter,
     pub channel: u16,
     /// The channel of Foxglove annotations, when `annotations.enabled`.
     pub annotations: Option<u16>,

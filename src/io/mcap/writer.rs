@@ -25,6 +25,10 @@ pub enum WriterError {
     Mcap(#[from] mcap::McapError),
     #[error("no schema known for {0}")]
     UnknownType(String),
+    #[error("cannot start the MCAP writer thread")]
+    Thread(#[source] std::io::Error),
+    #[error("the MCAP writer thread stopped")]
+    ThreadStopped,
 }
 
 /// How chunks are compressed (`--compression`, `--compression-level`).
@@ -36,7 +40,10 @@ pub enum ChunkCompression {
     None,
 }
 
-/// The writer's options; the default is rosbag2's: zstd at its default level, 768 KiB chunks.
+/// The zstd level rosbag2 writes MCAP chunks with unless told otherwise.
+pub const ROSBAG2_ZSTD_LEVEL: u32 = 1;
+
+/// The writer's options; the default is rosbag2's: zstd at its default level (1), 768 KiB chunks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct WriterOptions {
     pub compression: ChunkCompression,
@@ -86,7 +93,12 @@ impl Ros2McapWriter {
             .profile("ros2")
             .library(format!("kpe_node {}", env!("CARGO_PKG_VERSION")))
             .compression(compression)
-            .compression_level(o.level)
+            .compression_level(match (o.compression, o.level) {
+                // rosbag2's MCAP default: the mcap C++ writer's `CompressionLevel::Default`,
+                // zstd level 1 (zstd's own default, 3, costs about twice the time).
+                (ChunkCompression::Zstd, 0) => ROSBAG2_ZSTD_LEVEL,
+                (_, level) => level,
+            })
             // Single-threaded zstd: output independent of the machine's core count.
             .compression_threads(0)
             .chunk_size(o.chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
