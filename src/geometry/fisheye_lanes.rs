@@ -10,7 +10,7 @@
 use super::distortion::{Equidistant, Undistorted, solve_monotonic};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// Nodes of the start table (8 KiB, built in about 0.1 ms).
+/// Nodes of the start table (32 KiB; a fisheye model with its table builds in under 1 ms).
 const NODES: usize = 4096;
 /// Newton steps every lane takes from its table start.
 const STEPS: usize = 1;
