@@ -226,6 +226,15 @@ impl BackgroundWriter {
     }
 }
 
+impl Drop for BackgroundWriter {
+    /// Without `finish` (the run failed): the writer closes the file as far as it got, and
+    /// this waits for it, so the file is complete on disk when the caller reports the error.
+    fn drop(&mut self) {
+        self.commands = None;
+        let _ = self.join();
+    }
+}
+
 /// The writer's thread: carries out commands until `Finish` (or until the caller is gone),
 /// returning each emptied batch for reuse.
 fn serve(
@@ -379,6 +388,35 @@ mod tests {
             a.len()
         );
         assert!(a == b, "files differ: {} vs {} bytes", a.len(), b.len());
+    }
+
+    #[test]
+    fn a_writer_dropped_without_finish_leaves_a_complete_file() {
+        let dir = std::env::temp_dir().join(format!("kpe_bgw_drop_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("dropped.mcap");
+        let mut bg =
+            BackgroundWriter::spawn(Ros2McapWriter::create(&path).expect("create")).expect("spawn");
+        let ch = bg
+            .add_channel(
+                "/kpe/encodings",
+                RoiEncodingArray::TYPE_NAME,
+                QosProfile::RELIABLE_10,
+            )
+            .expect("add");
+        let data = vec![3u8; 10_000];
+        for i in 0..400u64 {
+            bg.write(ch, i, i, &data).expect("write");
+        }
+        drop(bg); // returns once the file is closed
+        let bytes = std::fs::read(&path).expect("read");
+        let _ = std::fs::remove_dir_all(&dir);
+        let read = mcap::MessageStream::new(&bytes)
+            .expect("an MCAP file")
+            .count();
+        // Everything handed over (whole batches of 1 MiB) is in the file, with its summary.
+        assert!(read >= 300, "{read} of 400 messages");
+        assert!(mcap::Summary::read(&bytes).expect("summary").is_some());
     }
 
     #[test]
