@@ -247,12 +247,9 @@ fn sparse_batch_lens(
         if !want_sparse {
             continue;
         }
-        for (r, out) in (0..group.len()).zip(sparse_chunks.by_ref()) {
-            let mut sv = [0.0f64; 10];
-            let mut cv = [0.0f64; 10];
-            sv.copy_from_slice(&sin[10 * r..10 * r + 10]);
-            cv.copy_from_slice(&cos[10 * r..10 * r + 10]);
-            write_sinusoids(&sv, &cv, params, corners, out);
+        let per_box = sin.as_chunks::<10>().0.iter().zip(cos.as_chunks::<10>().0);
+        for ((sv, cv), out) in per_box.zip(sparse_chunks.by_ref()).take(group.len()) {
+            write_sinusoids(sv, cv, params, corners, out);
         }
     }
     Ok(stats)

@@ -317,21 +317,10 @@ impl CameraModel {
     fn guess(&self, u: f64, v: f64) -> Option<(f64, f64)> {
         let g = &self.guess;
         let (fu, fv) = (u / g.stride, v / g.stride);
-        if !(fu >= 0.0 && fv >= 0.0) {
-            return None;
-        }
-        let (c, r) = (fu.floor() as usize, fv.floor() as usize);
-        if c + 1 >= g.cols || r + 1 >= g.rows {
-            return None;
-        }
-        let (a, b) = (fu - c as f64, fv - r as f64);
-        let at = |rr: usize, cc: usize| g.points.get(rr * g.cols + cc).copied();
-        let (p00, p01, p10, p11) = (at(r, c)?, at(r, c + 1)?, at(r + 1, c)?, at(r + 1, c + 1)?);
-        let lerp = |i: usize| {
-            (1.0 - b) * ((1.0 - a) * p00[i] + a * p01[i]) + b * ((1.0 - a) * p10[i] + a * p11[i])
-        };
-        let (x, y) = (lerp(0), lerp(1));
-        (x.is_finite() && y.is_finite()).then_some((x, y))
+        let (last_c, last_r) = (g.cols as f64 - 1.0, g.rows as f64 - 1.0);
+        let inside = fu >= 0.0 && fv >= 0.0 && fu < last_c && fv < last_r;
+        let (x, y) = self.guess_clamped(u, v);
+        (inside && x.is_finite() && y.is_finite()).then_some((x, y))
     }
 
     /// Bilinear interpolation in the guess table, extrapolated from the nearest cell for
@@ -340,8 +329,7 @@ impl CameraModel {
     #[inline(always)]
     fn guess_clamped(&self, u: f64, v: f64) -> (f64, f64) {
         let g = &self.guess;
-        let inv = 1.0 / g.stride;
-        let (fu, fv) = (u * inv, v * inv);
+        let (fu, fv) = (u / g.stride, v / g.stride);
         let cmax = g.cols.saturating_sub(2) as f64;
         let rmax = g.rows.saturating_sub(2) as f64;
         // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.

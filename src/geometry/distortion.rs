@@ -141,8 +141,18 @@ impl RadialTangential {
     }
 
     /// Undistorts, starting Newton from `guess` (an ideal point near the answer), or from the
-    /// radial-only inverse when `guess` is `None`.
+    /// radial-only inverse when `guess` is `None`. A guess that leaves Newton stalled (it
+    /// ends beyond the fold) is tried again from the radial inverse, so whether a point lies
+    /// beyond the fold never depends on the start.
     pub fn undistort_from(&self, xd: f64, yd: f64, guess: Option<(f64, f64)>) -> Undistorted {
+        let u = self.solve_from(xd, yd, guess);
+        if u.in_domain || guess.is_none() {
+            return u;
+        }
+        self.solve_from(xd, yd, None)
+    }
+
+    fn solve_from(&self, xd: f64, yd: f64, guess: Option<(f64, f64)>) -> Undistorted {
         let rd = (xd * xd + yd * yd).sqrt();
         if rd == 0.0 {
             return Undistorted {
@@ -315,12 +325,7 @@ impl RadialTangential {
                     let (xi, yi) = (xs[j], ys[j]);
                     let start = (xi.is_finite() && yi.is_finite() && xi * xi + yi * yi <= r_limit2)
                         .then_some((xi, yi));
-                    let mut u = self.undistort_from(xds[j], yds[j], start);
-                    if !u.in_domain && start.is_some() {
-                        // A poor start can stall Newton; the radial inverse's start is the
-                        // scalar path's, so both agree on what lies beyond the fold.
-                        u = self.undistort_from(xds[j], yds[j], None);
-                    }
+                    let u = self.undistort_from(xds[j], yds[j], start);
                     (xs[j], ys[j], in_domain[i]) = (u.ray[0], u.ray[1], u.in_domain);
                     beyond += u32::from(!u.in_domain);
                 }
@@ -372,11 +377,6 @@ impl Equidistant {
     /// 90 degrees point backwards.
     pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
         let rd = (xd * xd + yd * yd).sqrt();
-        self.undistort_radius(xd, yd, rd)
-    }
-
-    /// `undistort` for a point whose distorted radius `rd` is known.
-    pub(super) fn undistort_radius(&self, xd: f64, yd: f64, rd: f64) -> Undistorted {
         if rd == 0.0 {
             return Undistorted {
                 ray: [0.0, 0.0, 1.0],

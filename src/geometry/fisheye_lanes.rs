@@ -93,8 +93,8 @@ impl Equidistant {
             *r = (a * a + b * b).sqrt();
             *t = self.starts.start(*r);
         }
-        // ...then the arithmetic, in lanes.
-        let table_ok = self.starts.theta.len() >= 2;
+        // ...then the arithmetic, in lanes. A NaN start (no table: a lens without a usable
+        // fold radius) fails the residual check like any other poor one.
         for j in 0..n {
             let (rd, mut t) = (z[j], x[j]);
             for _ in 0..STEPS {
@@ -108,13 +108,13 @@ impl Equidistant {
             let (s, c) = sin_cos_half_turn(theta);
             let sr = if rd > 0.0 { s / rd } else { 0.0 };
             // A lane left for the careful path is marked by a NaN.
-            let good = table_ok && (solved || !inside);
+            let good = solved || !inside;
             x[j] = if good { sr * xd[j] } else { f64::NAN };
             y[j] = sr * yd[j];
             z[j] = c;
-        }
-        for (d, r) in in_domain.iter_mut().zip(xd.iter().zip(yd)) {
-            *d = (r.0 * r.0 + r.1 * r.1).sqrt() < self.theta_d_fold;
+            if let Some(d) = in_domain.get_mut(j) {
+                *d = inside;
+            }
         }
         let mut beyond = 0;
         for (j, (a, b)) in xd.iter().zip(yd).enumerate() {

@@ -287,17 +287,40 @@ mod tests {
     use crate::msgs::kpe_msgs::RoiEncodingArray;
     use crate::msgs::sensor_msgs::CameraInfo;
 
-    /// Writes one message: channel, sequence (or the writer's own), time, bytes.
-    type Write<'a> = &'a mut dyn FnMut(u16, Option<u32>, u64, &[u8]);
+    /// The calls both writers take, so one script drives either.
+    trait Calls {
+        fn add(&mut self, topic: &str, ty: &str) -> u16;
+        fn copy(&mut self, ch: &mcap::Channel<'_>) -> u16;
+        fn put(&mut self, ch: u16, sequence: Option<u32>, t: u64, data: &[u8]);
+    }
 
-    /// The same calls through both writers: channels added between messages, a copied
-    /// channel, explicit sequence numbers, and enough bytes to cycle every batch many times.
-    fn calls(
-        add: &mut dyn FnMut(&str, &str) -> u16,
-        copy: &mut dyn FnMut(&mcap::Channel<'_>) -> u16,
-        write: Write<'_>,
-    ) {
-        let a = add("/kpe/encodings", RoiEncodingArray::TYPE_NAME);
+    macro_rules! calls_for {
+        ($w:ty) => {
+            impl Calls for $w {
+                fn add(&mut self, topic: &str, ty: &str) -> u16 {
+                    self.add_channel(topic, ty, QosProfile::RELIABLE_10)
+                        .expect("add")
+                }
+                fn copy(&mut self, ch: &mcap::Channel<'_>) -> u16 {
+                    self.copy_channel(ch).expect("copy")
+                }
+                fn put(&mut self, ch: u16, sequence: Option<u32>, t: u64, data: &[u8]) {
+                    match sequence {
+                        Some(s) => self.write_with_sequence(ch, s, t, t, data),
+                        None => self.write(ch, t, t, data),
+                    }
+                    .expect("write")
+                }
+            }
+        };
+    }
+    calls_for!(Ros2McapWriter);
+    calls_for!(BackgroundWriter);
+
+    /// The same calls for either writer: channels added between messages, a copied channel,
+    /// explicit sequence numbers, and enough bytes to cycle every batch many times.
+    fn script(w: &mut impl Calls) {
+        let a = w.add("/kpe/encodings", RoiEncodingArray::TYPE_NAME);
         let schema = Arc::new(mcap::Schema {
             id: 7,
             name: "custom/msg/Thing".into(),
@@ -317,18 +340,18 @@ mod tests {
             let len = 200 + (i as usize * 7919) % 3000;
             let data: Vec<u8> = (0..len).map(|k| ((k as u32 ^ i) % 251) as u8).collect();
             let t = 1_000_000 * u64::from(i);
-            write(a, None, t, &data);
+            w.put(a, None, t, &data);
             if i == 100 {
-                b = Some(add("/camera/camera_info", CameraInfo::TYPE_NAME));
+                b = Some(w.add("/camera/camera_info", CameraInfo::TYPE_NAME));
             }
             if i == 2500 {
-                c = Some(copy(&input));
+                c = Some(w.copy(&input));
             }
             if let Some(b) = b.filter(|_| i % 3 == 0) {
-                write(b, None, t + 1, &data[..len / 2]);
+                w.put(b, None, t + 1, &data[..len / 2]);
             }
             if let Some(c) = c {
-                write(c, Some(i * 2), t + 2, &data[..16]);
+                w.put(c, Some(i * 2), t + 2, &data[..16]);
             }
         }
     }
@@ -338,45 +361,13 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("kpe_bgw_{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
         let (p1, p2) = (dir.join("direct.mcap"), dir.join("background.mcap"));
-        let direct = std::cell::RefCell::new(Ros2McapWriter::create(&p1).expect("create"));
-        calls(
-            &mut |t, ty| {
-                direct
-                    .borrow_mut()
-                    .add_channel(t, ty, QosProfile::RELIABLE_10)
-                    .expect("add")
-            },
-            &mut |ch| direct.borrow_mut().copy_channel(ch).expect("copy"),
-            &mut |ch, seq, t, d| {
-                let mut w = direct.borrow_mut();
-                match seq {
-                    Some(s) => w.write_with_sequence(ch, s, t, t, d),
-                    None => w.write(ch, t, t, d),
-                }
-                .expect("write")
-            },
-        );
-        direct.into_inner().finish().expect("finish");
-        let bg = std::cell::RefCell::new(
-            BackgroundWriter::spawn(Ros2McapWriter::create(&p2).expect("create")).expect("spawn"),
-        );
-        calls(
-            &mut |t, ty| {
-                bg.borrow_mut()
-                    .add_channel(t, ty, QosProfile::RELIABLE_10)
-                    .expect("add")
-            },
-            &mut |ch| bg.borrow_mut().copy_channel(ch).expect("copy"),
-            &mut |ch, seq, t, d| {
-                let mut w = bg.borrow_mut();
-                match seq {
-                    Some(s) => w.write_with_sequence(ch, s, t, t, d),
-                    None => w.write(ch, t, t, d),
-                }
-                .expect("write")
-            },
-        );
-        bg.into_inner().finish().expect("finish");
+        let mut direct = Ros2McapWriter::create(&p1).expect("create");
+        script(&mut direct);
+        direct.finish().expect("finish");
+        let mut bg =
+            BackgroundWriter::spawn(Ros2McapWriter::create(&p2).expect("create")).expect("spawn");
+        script(&mut bg);
+        bg.finish().expect("finish");
         let (a, b) = (
             std::fs::read(&p1).expect("read"),
             std::fs::read(&p2).expect("read"),
