@@ -356,6 +356,8 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Silent unless RUST_LOG asks (the DDS stack logs through the `log` facade).
+    env_logger::Builder::from_env(env_logger::Env::new().default_filter_or("off")).init();
     let argv: Vec<String> = std::env::args().skip(1).collect();
     match run(argv) {
         Ok(()) => ExitCode::SUCCESS,

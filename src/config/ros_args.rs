@@ -23,6 +23,8 @@ pub struct RosArgs {
     /// Topic remaps `from -> to`, in order.
     pub remaps: Vec<(String, String)>,
     pub node_name: Option<String>,
+    /// `--enclave` / `-e`: the SROS2 enclave (`ROS_SECURITY_ENCLAVE_OVERRIDE` wins over it).
+    pub enclave: Option<String>,
     pub namespace: Option<String>,
     /// `-p name:=value`, in order; applied after parameter files.
     pub params: Vec<(String, String)>,
@@ -88,9 +90,7 @@ pub fn split_ros_args(argv: &[String]) -> Result<(Vec<String>, RosArgs), RosArgs
                 }
                 "--params-file" => ros.params_files.push(PathBuf::from(value(a)?)),
                 "--log-level" => ros.log_level = Some(value(a)?),
-                "-e" | "--enclave" => {
-                    value(a)?;
-                }
+                "-e" | "--enclave" => ros.enclave = Some(value(a)?),
                 "--disable-rosout-logs"
                 | "--enable-rosout-logs"
                 | "--disable-stdout-logs"

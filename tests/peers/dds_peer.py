@@ -10,6 +10,7 @@ usage:
   dds_peer.py simtime SECS     /clock at 10x wall time into a use_sim_time node; diagnostics follow
   dds_peer.py clock SECS       receive /clock, print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
+  dds_peer.py diag KEY SECS    print "KEY=value" from the first diagnostics holding KEY
   dds_peer.py load TOPIC BOXES RATE SECS   BOXES-box detections at RATE Hz for SECS s; replies
                                on TOPIC counted and timed ("load ... sent S got G p50 P p99 Q")
 """
@@ -455,6 +456,21 @@ def listen(n_enc, n_det, timeout, frames=None):
           f"{checked} of {rois} ROIs checked against f64", flush=True)
 
 
+def diag(key, secs):
+    """The value the node's diagnostics give for KEY (the first report holding it)."""
+    dp = DomainParticipant()
+    r = DataReader(dp, Topic(dp, "rt/diagnostics", T.DiagnosticArray), qos=KEEP_ALL)
+    found = []
+
+    def look():
+        for m in r.take(N=10):
+            found.extend(v.value for st in m.status for v in st.values if v.key == key)
+        return found
+
+    wait_until(f"diagnostics with {key}", look, secs)
+    print(f"{key}={found[0]}", flush=True)
+
+
 if __name__ == "__main__":
     mode = sys.argv[1]
     if mode == "check":
@@ -471,6 +487,8 @@ if __name__ == "__main__":
         listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)
     elif mode == "latency":
         latency(int(sys.argv[2]), sys.argv[3])
+    elif mode == "diag":
+        diag(sys.argv[2], float(sys.argv[3]))
     elif mode == "load":
         load(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]))
     else:

@@ -24,6 +24,8 @@ pub struct Snapshot<'a> {
     pub lifecycle: Option<Managed>,
     /// Whether inputs are processed (false: a managed node that is inactive).
     pub active: bool,
+    /// DDS Security: `off`, or `on (enforce, enclave /kpe_encoder)` and the like.
+    pub security: &'a str,
 }
 
 /// A managed node's state and what its lifecycle dropped.
@@ -248,7 +250,14 @@ fn encoding_status(
 
 /// What reached each output.
 fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
-    let mut values = vec![kv("ros2 frames published", now.ros2_published)];
+    let mut values = vec![
+        kv("ros2 frames published", now.ros2_published),
+        kv("security", now.security),
+        kv(
+            "DDS fragmented samples refused",
+            super::graph::refused_fragmented_samples(),
+        ),
+    ];
     let mut level = DiagnosticStatus::OK;
     let mut message = "ok".to_string();
     if let Some(s) = now.shm {
@@ -276,6 +285,7 @@ mod tests {
             clock: "wall",
             lifecycle: None,
             active: true,
+            security: "off",
         }
     }
 

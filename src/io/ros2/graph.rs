@@ -11,6 +11,7 @@ use ros2_client::{
 use serde::Serialize;
 use thiserror::Error;
 
+use super::security::{self, Security, SecurityError};
 use crate::config::{NODE_NAME, QosInput, RosArgs};
 
 #[derive(Debug, Error)]
@@ -33,6 +34,10 @@ pub enum GraphError {
         #[source]
         source: CreateError,
     },
+    #[error(transparent)]
+    Security(#[from] SecurityError),
+    #[error("ROS_SECURITY_STRATEGY=Enforce, but kpe_node was built without the `security` feature")]
+    SecurityNotBuilt,
     #[error("spinner thread: {0}")]
     Spinner(#[source] std::io::Error),
 }
@@ -87,6 +92,19 @@ pub fn service_mapping() -> ServiceMapping {
     }
 }
 
+/// Bounds what DDS fragments may make the process reserve: a fragmented sample may
+/// declare at most `max_message_bytes` (`limits.max_message_bytes`), and all incomplete
+/// ones share a budget of four such samples (the vendored RustDDS patch, issue 16).
+pub fn bound_fragmented_samples(max_message_bytes: u64) {
+    let n = usize::try_from(max_message_bytes).unwrap_or(usize::MAX);
+    ros2_client::dds::rustdds::fragment_limits::set_max_sample_bytes(n);
+}
+
+/// Fragmented DDS samples refused so far for their declared size or the shared budget.
+pub fn refused_fragmented_samples() -> u64 {
+    ros2_client::dds::rustdds::fragment_limits::refused_samples()
+}
+
 /// A ROS 2 topic name, absolute or relative to the node's namespace.
 pub fn topic_name(topic: &str) -> Result<Name, GraphError> {
     Name::parse(topic).map_err(|_| GraphError::BadTopic(topic.to_string()))
@@ -106,6 +124,34 @@ pub fn type_name(full: &str) -> Result<MessageTypeName, GraphError> {
 pub struct RosGraph {
     pub context: Context,
     pub node: Node,
+    /// What the participant runs with (diagnostics report it).
+    pub security: Security,
+}
+
+/// The DDS participant, secured as `security` says; a Permissive fallback is said once.
+fn secured_context(security: &Security) -> Result<Context, GraphError> {
+    let options = ContextOptions::new().domain_id(domain_id()?);
+    let options = match security {
+        Security::Off => options,
+        Security::Unsecured { reason } => {
+            eprintln!(
+                "security: {reason}; running without security (ROS_SECURITY_STRATEGY=Permissive)"
+            );
+            options
+        }
+        #[cfg(feature = "security")]
+        Security::On { dir, .. } => options.enable_security(dir, String::new()),
+        #[cfg(not(feature = "security"))]
+        Security::On { enforce: true, .. } => return Err(GraphError::SecurityNotBuilt),
+        #[cfg(not(feature = "security"))]
+        Security::On { .. } => {
+            eprintln!(
+                "security: kpe_node was built without the `security` feature; running without security"
+            );
+            options
+        }
+    };
+    Context::with_options(options).map_err(creating("DDS participant"))
 }
 
 impl RosGraph {
@@ -116,8 +162,6 @@ impl RosGraph {
         default_name: &str,
         options: NodeOptions,
     ) -> Result<Self, GraphError> {
-        let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))
-            .map_err(creating("DDS participant"))?;
         let name = ros
             .node_name
             .clone()
@@ -128,6 +172,13 @@ impl RosGraph {
         } else {
             format!("/{ns}")
         };
+        let security = security::resolve(
+            |k| std::env::var(k).ok(),
+            &ns,
+            &name,
+            ros.enclave.as_deref(),
+        )?;
+        let context = secured_context(&security)?;
         let node_name = NodeName::new(&ns, &name).map_err(|e| GraphError::BadNodeName {
             name: name.clone(),
             ns: ns.clone(),
@@ -153,7 +204,11 @@ impl RosGraph {
                 let _ = futures::executor::block_on(spinner.spin());
             })
             .map_err(GraphError::Spinner)?;
-        Ok(Self { context, node })
+        Ok(Self {
+            context,
+            node,
+            security,
+        })
     }
 
     pub fn default_name() -> &'static str {

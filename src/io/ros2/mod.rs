@@ -14,6 +14,7 @@ pub mod replay_publisher;
 mod ros_output;
 pub mod ros_params;
 pub mod runtime;
+pub mod security;
 
 pub use graph::{GraphError, RosGraph};
 pub use node::{NodeError, run};

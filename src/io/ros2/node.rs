@@ -19,7 +19,10 @@ use thiserror::Error;
 
 use super::diagnostics;
 use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
-use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos, service_mapping};
+use super::graph::{
+    GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, bound_fragmented_samples, input_qos,
+    service_mapping,
+};
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
 use super::ros_output::RosOutput;
@@ -158,6 +161,8 @@ struct Shell {
     topics: Topics,
     diag_pub: Publisher<DiagnosticArray>,
     use_sim_time: bool,
+    /// Whether the participant runs DDS Security, as diagnostics say it.
+    security: String,
 }
 
 impl Shell {
@@ -396,6 +401,7 @@ impl NodeState {
                 clock: &clock,
                 lifecycle,
                 active: self.active,
+                security: &shell.security,
             },
         );
         self.last_report = Instant::now();
@@ -419,12 +425,14 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
         current: params.clone(),
         pending: None,
     }));
+    bound_fragmented_samples(params.max_message_bytes);
     let mut graph = RosGraph::new(ros, NODE_NAME, parameter_options(&params, &slot))?;
     let shell = Shell {
         slot,
         topics: Topics::new(&params, ros),
         diag_pub: graph.publisher("/diagnostics", DiagnosticArray::TYPE_NAME, RELIABLE_10)?,
         use_sim_time: params.use_sim_time,
+        security: graph.security.to_string(),
     };
     let mut shutdown = Shutdown::new()?;
     if managed {

@@ -1,0 +1,35 @@
+#!/bin/bash
+# Hostile DATA_FRAG: while a Cyclone peer streams frames to the node, forged writers send the
+# node first fragments of samples declaring 4 GiB (1000 writers), then 200 MiB (under the
+# per-sample limit, so the shared budget is what holds). The node's peak RSS (VmHWM) must stay
+# within 64 MiB of its idle RSS, and every frame the peer sent must still be encoded and
+# received by a listener. Env: KPE, PY. Run inside netns.sh.
+set -u
+peers="$(dirname "$0")/../peers"
+log=$(mktemp -d)
+"$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
+node=$!
+timeout 120 "$PY" "$peers/dds_peer.py" listen 60 60 60 >"$log/listen.out" &
+listen=$!
+for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
+sleep 2
+kb() { awk -v k="$1:" '$1 == k { print $2 }' "/proc/$node/status"; }
+idle=$(kb VmRSS)
+timeout 120 "$PY" "$peers/dds_peer.py" publish 60 6 >"$log/peer.out" &
+peer=$!
+sleep 2
+"$PY" "$peers/datafrag_flood.py" 1000 4294967295
+"$PY" "$peers/datafrag_flood.py" 1000 209715200
+"$PY" "$peers/datafrag_flood.py" 100 4294967295 5
+wait $peer
+prc=$?
+wait $listen
+lrc=$?
+peak=$(kb VmHWM)
+kill -INT $node
+wait $node
+nrc=$?
+cat "$log/node.err" "$log/peer.out" "$log/listen.out"
+echo "rss idle ${idle} KiB peak ${peak} KiB"
+echo "node=$nrc peer=$prc listen=$lrc"
+[ $nrc -eq 0 ] && [ $prc -eq 0 ] && [ $lrc -eq 0 ]

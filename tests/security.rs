@@ -1,0 +1,155 @@
+//! SROS2 and hostile DDS traffic (issue 16), inside the private network namespace:
+//! `ROS_SECURITY_*` as rcl reads them, and forged DATA_FRAG submessages that declare
+//! gigabyte samples.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn script(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scripts")
+        .join(name)
+}
+
+/// `bash -c CMD` inside the namespace, with `env`: `(exit code, stdout, stderr)`.
+fn in_netns(cmd: &str, env: &[(&str, &str)]) -> (i32, String, String) {
+    let out = Command::new("bash")
+        .arg(script("netns.sh"))
+        .args(["bash", "-c", cmd])
+        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
+        .env("PY", common::python())
+        .env_remove("ROS_SECURITY_ENABLE")
+        .env_remove("ROS_SECURITY_KEYSTORE")
+        .env_remove("ROS_SECURITY_STRATEGY")
+        .env_remove("ROS_SECURITY_ENCLAVE_OVERRIDE")
+        .envs(env.iter().copied())
+        .output()
+        .expect("run the namespace script");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn number_after(text: &str, key: &str) -> u64 {
+    text.split(key)
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
+}
+
+#[test]
+fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
+    let cmd = format!("bash {}", script("datafrag_flood.sh").display());
+    let (code, out, err) = in_netns(&cmd, &[]);
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    // The forged writers were sent ...
+    assert!(all.contains("sent 32000 datagrams"), "{all}");
+    // ... and the node's peak RSS stayed within 64 MiB of its idle RSS ...
+    let idle = number_after(&all, "rss idle ");
+    let peak = number_after(&all, "peak ");
+    assert!(
+        peak < idle + 64 * 1024,
+        "idle {idle} KiB, peak {peak} KiB: {all}"
+    );
+    // ... while every frame of the well-behaved peer was encoded and received.
+    assert!(
+        all.contains("kpe_node: 60 frames in, 60 encoded, 60 published"),
+        "{all}"
+    );
+    assert!(
+        all.contains("received 60 encodings, 60 detections"),
+        "{all}"
+    );
+}
+
+#[test]
+fn enforce_with_a_missing_enclave_exits_1_naming_it() {
+    let dir = common::temp_dir("security_enforce");
+    let ks = dir.join("ks");
+    let make = format!(
+        "bash {} {} /other_node",
+        script("make_keystore.sh").display(),
+        ks.display()
+    );
+    let (code, _, err) = in_netns(&make, &[]);
+    assert_eq!(code, 0, "{err}");
+    let ks = ks.to_str().expect("utf8");
+    let enforce = [
+        ("ROS_SECURITY_ENABLE", "true"),
+        ("ROS_SECURITY_STRATEGY", "Enforce"),
+        ("ROS_SECURITY_KEYSTORE", ks),
+    ];
+    for sub in ["run", "record --out /dev/null"] {
+        let (code, out, err) = in_netns(&format!("timeout 20 \"$KPE\" {sub}"), &enforce);
+        assert_eq!(code, 1, "{sub}: {out}{err}");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{sub}: {err}");
+        let want = if sub == "run" {
+            "kpe_encoder"
+        } else {
+            "kpe_record"
+        };
+        assert!(
+            lines[0].contains(&format!("{ks}/enclaves/{want}")) && lines[0].contains("not found"),
+            "{sub}: {err}"
+        );
+    }
+    // An enclave missing one file: the line names that file.
+    std::fs::remove_file(dir.join("ks/enclaves/other_node/permissions.p7s")).expect("rm");
+    let (code, _, err) = in_netns(
+        "timeout 20 \"$KPE\" run --ros-args -r __node:=other_node",
+        &enforce,
+    );
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("enclaves/other_node/permissions.p7s"), "{err}");
+    // Enforce without a keystore at all.
+    let (code, _, err) = in_netns(
+        "timeout 20 \"$KPE\" run",
+        &[
+            ("ROS_SECURITY_ENABLE", "true"),
+            ("ROS_SECURITY_STRATEGY", "Enforce"),
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("ROS_SECURITY_KEYSTORE is not set"), "{err}");
+}
+
+#[test]
+fn permissive_without_a_keystore_runs_unsecured_and_says_so_once() {
+    // The node runs (and exits 0 on SIGINT); one line says it is unsecured, and its
+    // diagnostics say security is off.
+    let cmd = "timeout 60 \"$PY\" \"$PEERS/dds_peer.py\" diag security 20 >\"$TMPDIR_DIAG\" & peer=$!; \
+               \"$KPE\" run & node=$!; wait $peer; kill -INT $node; wait $node; rc=$?; \
+               cat \"$TMPDIR_DIAG\"; exit $rc";
+    let dir = common::temp_dir("security_permissive");
+    let diag = dir.join("diag.out");
+    let (code, out, err) = in_netns(
+        cmd,
+        &[
+            ("ROS_SECURITY_ENABLE", "true"),
+            ("TMPDIR_DIAG", diag.to_str().expect("utf8")),
+            ("PEERS", concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers")),
+        ],
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    let said: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("running without security"))
+        .collect();
+    assert_eq!(said.len(), 1, "{err}");
+    assert!(
+        said[0].contains("ROS_SECURITY_KEYSTORE is not set"),
+        "{err}"
+    );
+    assert!(
+        out.contains("security=off (permissive: no usable enclave)"),
+        "{out}"
+    );
+}
