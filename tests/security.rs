@@ -153,3 +153,56 @@ fn permissive_without_a_keystore_runs_unsecured_and_says_so_once() {
         "{out}"
     );
 }
+
+/// The 0.10 Python binding on Debian's Cyclone DDS 0.10, made once into target/tmp.
+fn cyclone_010_python() -> String {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python-cyclonedds-0.10");
+    let out = Command::new("bash")
+        .arg(script("cyclone010_venv.sh"))
+        .arg(&dir)
+        .output()
+        .expect("run cyclone010_venv.sh");
+    assert!(
+        out.status.success(),
+        "the Cyclone DDS 0.10 peer could not be set up:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+#[test]
+fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
+    let py10 = cyclone_010_python();
+    let dir = common::temp_dir("security_cyclone");
+    let cmd = format!("bash {}", script("secure_cyclone.sh").display());
+    let (code, out, err) = in_netns(
+        &cmd,
+        &[
+            ("PY10", py10.as_str()),
+            ("DIR", dir.to_str().expect("utf8")),
+        ],
+    );
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    // Secured Cyclone 0.10 -> secured node -> secured Cyclone 0.10: every frame, once, in
+    // order, each ROI within 2e-6 of the f64 reference (those past the lens's fold are left
+    // to the Rust tests), and a secured RustDDS recorder got everything too.
+    assert!(
+        all.contains("received 20 encodings, 20 detections, 20 camera infos"),
+        "{all}"
+    );
+    let checked = number_after(&all, "20 camera infos; ");
+    assert!(checked >= 360, "{all}");
+    assert!(
+        all.contains("/detections 20, /camera/image_raw 0, /kpe/encodings 20"),
+        "{all}"
+    );
+    // Unsecured, and certified by another CA: nothing reaches them, and the node encoded
+    // none of their 20 detections.
+    assert!(all.contains("unsecured: received 0 encodings"), "{all}");
+    assert!(all.contains("rogue: received 0 encodings"), "{all}");
+    assert!(
+        all.contains("kpe_node: 20 frames in, 20 encoded, 20 published"),
+        "{all}"
+    );
+}
