@@ -206,3 +206,40 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
         "{all}"
     );
 }
+
+#[test]
+fn secured_replay_node_and_record_deliver_every_frame() {
+    // replay --publish ros2 --publish-inputs -> run -> record, each in its own enclave,
+    // Enforce, all RustDDS: every input message recorded, and an encoding of every
+    // calibrated frame, each ROI within 2e-6 of the f64 reference (check_replay.py).
+    let dir = common::temp_dir("security_chain");
+    let cmd = format!("bash {}", script("secure_chain.sh").display());
+    let (code, out, err) = in_netns(&cmd, &[("DIR", dir.to_str().expect("utf8"))]);
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    assert!(
+        all.contains("kpe_node: 12 frames in, 10 encoded, 10 published"),
+        "{all}"
+    );
+    assert!(
+        all.contains(
+            "(/camera/camera_info 12, /detections 12, /camera/image_raw 0, /kpe/encodings 10)"
+        ),
+        "{all}"
+    );
+    assert!(all.contains("ok 10 frames"), "{all}");
+}
+
+#[test]
+fn with_security_forged_fragments_never_reach_a_reader() {
+    let dir = common::temp_dir("security_datafrag");
+    let cmd = format!("bash {}", script("datafrag_secured.sh").display());
+    let (code, out, err) = in_netns(&cmd, &[("DIR", dir.to_str().expect("utf8"))]);
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    // 100 forged writers x 40 reader ids x 2 ports: every one dropped as unprotected ...
+    assert!(all.contains("sent 8000 datagrams"), "{all}");
+    assert_eq!(number_after(&all, "dropped unprotected: "), 8000, "{all}");
+    // ... so none reached the fragment assembler.
+    assert_eq!(number_after(&all, "refused fragmented: "), 0, "{all}");
+}

@@ -8,7 +8,7 @@ here="$(dirname "$0")"
 peers="$here/../peers"
 bash "$here/make_keystore.sh" "$DIR/ks" /kpe_encoder /kpe_replay /kpe_record || exit 1
 "$PY" "$peers/make_inputs.py" "$DIR/in.mcap" >/dev/null || exit 1
-export ROS_SECURITY_ENABLE=${SEC:-true} ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$DIR/ks"
+export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$DIR/ks"
 params=(-p mode:=both -p dense.height:=3 -p dense.width:=4 -p qos.input:=reliable)
 "$KPE" record --out "$DIR/rec.mcap" --ros-args "${params[@]}" >"$DIR/rec.out" 2>"$DIR/rec.err" &
 rec=$!
