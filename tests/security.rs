@@ -237,8 +237,9 @@ fn with_security_forged_fragments_never_reach_a_reader() {
     let (code, out, err) = in_netns(&cmd, &[("DIR", dir.to_str().expect("utf8"))]);
     let all = format!("{out}{err}");
     assert_eq!(code, 0, "{all}");
-    // 100 forged writers x 40 reader ids x 2 ports: every one dropped as unprotected ...
-    assert!(all.contains("sent 8000 datagrams"), "{all}");
+    // 100 forged writers x 40 reader ids, to 32 ports of which the node has 2: every one
+    // the node received was dropped as unprotected ...
+    assert!(all.contains("sent 128000 datagrams"), "{all}");
     assert_eq!(number_after(&all, "dropped unprotected: "), 8000, "{all}");
     // ... so none reached the fragment assembler.
     assert_eq!(number_after(&all, "refused fragmented: "), 0, "{all}");
