@@ -288,6 +288,24 @@ fn sim_time_diagnostics_follow_a_cyclone_clock() {
 /// rmw_fastrtps_cpp's (identity in inline QoS) and rmw_cyclonedds_cpp's (a 16-byte header
 /// in the payload, chosen by the node from `RMW_IMPLEMENTATION`).
 #[test]
+fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
+    // ros2 param on rmw_cyclonedds_cpp puts a 16-byte header before the request; on
+    // rmw_fastrtps_cpp the identity rides in inline QoS. The node answers the layout its
+    // RMW_IMPLEMENTATION names (vendor/ros2-client/KPE_PATCHES.md).
+    let n = kpe_node::config::PARAMETERS.len().to_string();
+    for layout in ["enhanced", "cyclone"] {
+        let (ok, out) = in_netns("node_params.sh", &[("LAYOUT", layout), ("N", n.as_str())]);
+        assert!(ok, "{layout}: {out}");
+        assert!(
+            out.contains(&format!(
+                "{layout}: {n} names, get, set and a refused set answered"
+            )),
+            "{out}"
+        );
+    }
+}
+
+#[test]
 fn lifecycle_driven_by_a_cyclone_peer_in_both_service_layouts() {
     for layout in ["enhanced", "cyclone"] {
         let (ok, out) = in_netns("node_lifecycle.sh", &[("LAYOUT", layout)]);

@@ -355,6 +355,35 @@ def lifecycle_services(cyclone_header):
     }
 
 
+def parameter_services(cyclone_header):
+    """The rcl_interfaces services `list_parameters`, `get_parameters` and `set_parameters`,
+    {service: (Request, Response)}, with rmw_cyclonedds_cpp's 16-byte header first when
+    `cyclone_header` (see `lifecycle_services`)."""
+    import types
+
+    head = [("guid", array[uint8, 8], lambda: [0] * 8), ("seq_high", int32, int), ("seq_low", uint32, int)]
+    head = head if cyclone_header else []
+
+    def struct(srv, part, fields):
+        fields = head + fields
+
+        def body(ns):
+            ns["__annotations__"] = {k: t for k, t, _ in fields}
+            for k, _, d in fields:
+                ns[k] = field(default_factory=d)
+        cls = types.new_class(f"{srv}_{part}", (IdlStruct,), {"typename": ros("rcl_interfaces", f"{srv}_{part}", "srv")}, body)
+        return final(dataclass(cls))
+
+    return {
+        "list_parameters": (struct("ListParameters", "Request", [("prefixes", sequence[str], list), ("depth", uint64, int)]),
+                            struct("ListParameters", "Response", [("result", ListParametersResult, ListParametersResult)])),
+        "get_parameters": (struct("GetParameters", "Request", [("names", sequence[str], list)]),
+                           struct("GetParameters", "Response", [("values", sequence[ParameterValue], list)])),
+        "set_parameters": (struct("SetParameters", "Request", [("parameters", sequence[Parameter], list)]),
+                           struct("SetParameters", "Response", [("results", sequence[SetParametersResult], list)])),
+    }
+
+
 @final
 @dataclass
 class Log(IdlStruct, typename=ros("rcl_interfaces", "Log")):

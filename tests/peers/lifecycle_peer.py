@@ -28,9 +28,9 @@ SERVICE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.K
 class Services:
     """One writer and reader per service, kept for the whole run, as an rcl client is."""
 
-    def __init__(self, dp, layout):
+    def __init__(self, dp, layout, types=None):
         self.header = layout == "cyclone"
-        self.types = T.lifecycle_services(self.header)
+        self.types = types or T.lifecycle_services(self.header)
         self.ends, self.seq = {}, 0
         for name, (req, resp) in self.types.items():
             w = DataWriter(dp, Topic(dp, f"rq/{NODE}/{name}Request", req), qos=SERVICE)

@@ -99,7 +99,10 @@ type SharedSlot = Arc<Mutex<ParamSlot>>;
 
 /// Node options declaring every parameter, with the services' checks and start-up refusals.
 fn parameter_options(params: &Parameters, slot: &SharedSlot) -> NodeOptions {
-    let mut options = NodeOptions::new().start_parameter_services(true);
+    // The parameter services answer in the layout of the peers' RMW, as the lifecycle ones.
+    let mut options = NodeOptions::new()
+        .start_parameter_services(true)
+        .parameter_service_mapping(service_mapping());
     for (name, value) in ros_params::declared(params) {
         options = options.declare_parameter(name, value);
     }
