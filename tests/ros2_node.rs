@@ -288,6 +288,35 @@ fn sim_time_diagnostics_follow_a_cyclone_clock() {
 /// rmw_fastrtps_cpp's (identity in inline QoS) and rmw_cyclonedds_cpp's (a 16-byte header
 /// in the payload, chosen by the node from `RMW_IMPLEMENTATION`).
 #[test]
+fn node_serves_peers_on_cyclone_0_10_from_debian() {
+    // The peers above run Cyclone DDS 11 (PyPI); these run Debian's 0.10, the Cyclone of
+    // ROS 2 Humble's rmw_cyclonedds_cpp, through its own Python binding.
+    let py10 = common::cyclone_010_python();
+    let (ok, out) = in_netns("node_cyclone010.sh", &[("PY10", py10.as_str())]);
+    assert!(ok, "{out}");
+    assert!(out.contains("peer: Cyclone DDS 0.10"), "{out}");
+    assert!(
+        out.contains("received 30 encodings, 30 detections, 30 camera infos;"),
+        "{out}"
+    );
+    let checked: u64 = out
+        .split("30 camera infos; ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    assert!(checked >= 540, "{out}");
+    assert!(
+        out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),
+        "{out}"
+    );
+    println!(
+        "{}",
+        out.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
+    );
+}
+
+#[test]
 fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
     // ros2 param on rmw_cyclonedds_cpp puts a 16-byte header before the request; on
     // rmw_fastrtps_cpp the identity rides in inline QoS. The node answers the layout its

@@ -154,25 +154,9 @@ fn permissive_without_a_keystore_runs_unsecured_and_says_so_once() {
     );
 }
 
-/// The 0.10 Python binding on Debian's Cyclone DDS 0.10, made once into target/tmp.
-fn cyclone_010_python() -> String {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python-cyclonedds-0.10");
-    let out = Command::new("bash")
-        .arg(script("cyclone010_venv.sh"))
-        .arg(&dir)
-        .output()
-        .expect("run cyclone010_venv.sh");
-    assert!(
-        out.status.success(),
-        "the Cyclone DDS 0.10 peer could not be set up:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).trim().to_string()
-}
-
 #[test]
 fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
-    let py10 = cyclone_010_python();
+    let py10 = common::cyclone_010_python();
     let dir = common::temp_dir("security_cyclone");
     let cmd = format!("bash {}", script("secure_cyclone.sh").display());
     let (code, out, err) = in_netns(

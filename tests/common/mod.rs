@@ -318,3 +318,19 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("temp dir");
     d
 }
+
+/// The 0.10 Python binding on Debian's Cyclone DDS 0.10, made once into target/tmp.
+pub fn cyclone_010_python() -> String {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python-cyclonedds-0.10");
+    let out = Command::new("bash")
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/cyclone010_venv.sh"))
+        .arg(&dir)
+        .output()
+        .expect("run cyclone010_venv.sh");
+    assert!(
+        out.status.success(),
+        "the Cyclone DDS 0.10 peer could not be set up:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}

@@ -86,6 +86,16 @@ def wait_until(what, cond, timeout=30.0):
         time.sleep(0.02)
 
 
+def peer_version():
+    """The Cyclone DDS this peer runs on: the Python binding's version, and for a binding
+    on Debian's library, that package's version."""
+    from importlib.metadata import version
+    v = version("cyclonedds")
+    if v.startswith("0.10"):
+        v += " on Debian's libddsc0debian (ROS 2 Humble's)"
+    return v
+
+
 def has_match(entity, what):
     """Whether `entity` matched a remote (`what`: "subscriptions" or "publications").
     Cyclone 0.10's Python binding has no such query: there, the first call waits 5 s, the
@@ -445,6 +455,7 @@ def listen(n_enc, n_det, timeout, frames=None):
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     det_r = p.reader("rt/detections", T.Detection2DArray)
     info_r = p.reader("rt/camera/camera_info", T.CameraInfo)
+    print(f"peer: Cyclone DDS {peer_version()}", flush=True)
     print("listening", flush=True)  # the scripts start the publishers after this line
     enc, det, info = [], [], []
     end = time.monotonic() + timeout

@@ -6,6 +6,10 @@
 set -eu
 dir="$1"
 stamp="$dir/installed-cyclonedds-0.10.2"
+# Test binaries run in parallel: one builds, the others wait for it.
+mkdir -p "$(dirname "$dir")"
+exec 9>"$dir.lock"
+flock 9
 if [ -x "$dir/bin/python" ] && [ -f "$stamp" ]; then echo "$dir/bin/python"; exit 0; fi
 lib="$(dirname "$(realpath "$(ls /usr/lib/*/libddsc.so | head -1)")")"
 [ -f /usr/include/dds/dds.h ] && [ -d "$lib" ] || { echo "cyclone010_venv: Debian's cyclonedds-dev is not installed" >&2; exit 1; }
