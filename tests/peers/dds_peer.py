@@ -122,7 +122,16 @@ class Peer:
         return DataReader(self.dp, Topic(self.dp, topic, typ), qos=qos)
 
     def wait_matched(self, *readers):
-        wait_until("kpe_node's subscriptions", lambda: has_match(self.info_w, "subscriptions") and has_match(self.det_w, "subscriptions"))
+        # KPE_PEER_READERS: how many subscriptions each input writer must have matched. A
+        # listener also subscribes to the inputs, and matching it alone is no proof that
+        # the node's readers are matched: frames written before that are, for a volatile
+        # writer, not owed to the node (found under loss, where discovery is slow).
+        k = int(os.environ.get("KPE_PEER_READERS", "1"))
+
+        def enough(w):
+            m = has_match(w, "subscriptions")
+            return len(m) >= k if isinstance(m, list) else m
+        wait_until("kpe_node's subscriptions", lambda: enough(self.info_w) and enough(self.det_w), 120)
         for r in readers:
             wait_until("kpe_node's publishers", lambda r=r: has_match(r, "publications"))
 
@@ -270,8 +279,13 @@ def publish(n, rate, first=0):
         p.info_w.write(camera_info(s))
         p.det_w.write(detections(s, i))
         time.sleep(1.0 / rate)
+    # A reliable writer that leaves takes its unacknowledged samples with it: on a lossy
+    # link, repairs can take seconds, so stay until every reader has acknowledged (or 30 s).
+    # (KPE_PEER_NO_ACK_WAIT=1: leave after 0.5 s as before, for benches/lossy_link.sh.)
+    acked = os.environ.get("KPE_PEER_NO_ACK_WAIT") == "1" or all(
+        w.wait_for_acks(duration(seconds=30)) for w in (p.info_w, p.det_w))
     time.sleep(0.5)
-    print(f"sent {n}", flush=True)
+    print(f"sent {n}" + ("" if acked else " (not all acknowledged within 30 s)"), flush=True)
 
 
 def latency(n, topic):
@@ -468,12 +482,15 @@ def listen(n_enc, n_det, timeout, frames=None):
     enc += valid(enc_r.take(N=1000))
     info += valid(info_r.take(N=1000))
     stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc]
+    print(f"arrived {len(enc)} encodings, {len(set(stamps))} distinct", flush=True)
     assert len(set(stamps)) == len(enc), "an encoding twice"
     assert all(len(m.rois) > 0 and m.num_frequencies == 4 for m in enc)
     checked = 0
     if frames is not None:
         want = [stamp_of(i) for i in range(len(enc) if frames < 0 else frames)]
-        assert stamps == [(s.sec, s.nanosec) for s in want], "not every frame, once, in order"
+        wanted = [(s.sec, s.nanosec) for s in want]
+        missing = [i for i, w in enumerate(wanted) if w not in stamps]
+        assert stamps == wanted, f"not every frame, once, in order: missing frames {missing}"
         for i, (m, s) in enumerate(zip(enc, want)):
             checked += check_message(m, camera_info(s), detections(s, i), 4)
     rois = sum(len(m.rois) for m in enc)
