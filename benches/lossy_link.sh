@@ -3,11 +3,12 @@
 # (node between two Cyclone 11 peers, 24 frames, nftables dropping LOSS % of UDP both ways)
 # inside the private namespace. Prints one line per run and the total. Not in CI (minutes).
 # usage: benches/lossy_link.sh RUNS LOSS [before]   ("before": the publisher leaves 0.5 s
-# after its last frame, as the peer did before issue 18, instead of waiting for acks)
+# after its last frame and writes once any reader matched, as the test peer did before
+# issue 18, instead of waiting for acknowledgements and for the node's readers)
 set -u
 cd "$(dirname "$0")/.."
 runs=$1 loss=$2
-[ "${3:-}" = before ] && export KPE_PEER_NO_ACK_WAIT=1
+[ "${3:-}" = before ] && export KPE_PEER_ACK_WAIT=0 KPE_PEER_READERS=1
 export KPE="${KPE:-target/release/kpe_node}" PY="${PY:-target/tmp/python-peers/bin/python}"
 total=0
 for i in $(seq 1 "$runs"); do

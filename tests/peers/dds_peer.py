@@ -86,6 +86,15 @@ def wait_until(what, cond, timeout=30.0):
         time.sleep(0.02)
 
 
+def acknowledged(writer, secs):
+    """Whether every matched reader acknowledged `writer`'s samples within `secs`. (Cyclone
+    11's binding raises AttributeError on the timeout path of wait_for_acks.)"""
+    try:
+        return bool(writer.wait_for_acks(duration(seconds=secs)))
+    except Exception:  # noqa: BLE001 - the binding's own bug, or a real failure: not acked
+        return False
+
+
 def peer_version():
     """The Cyclone DDS this peer runs on: the Python binding's version, and for a binding
     on Debian's library, that package's version."""
@@ -280,10 +289,11 @@ def publish(n, rate, first=0):
         p.det_w.write(detections(s, i))
         time.sleep(1.0 / rate)
     # A reliable writer that leaves takes its unacknowledged samples with it: on a lossy
-    # link, repairs can take seconds, so stay until every reader has acknowledged (or 30 s).
-    # (KPE_PEER_NO_ACK_WAIT=1: leave after 0.5 s as before, for benches/lossy_link.sh.)
-    acked = os.environ.get("KPE_PEER_NO_ACK_WAIT") == "1" or all(
-        w.wait_for_acks(duration(seconds=30)) for w in (p.info_w, p.det_w))
+    # link repairs take seconds, so with KPE_PEER_ACK_WAIT=1 (tests/scripts/lossy_link.sh)
+    # the publisher stays until every reader has acknowledged, or 30 s.
+    acked = True
+    if os.environ.get("KPE_PEER_ACK_WAIT") == "1":
+        acked = all(acknowledged(w, 30) for w in (p.info_w, p.det_w))
     time.sleep(0.5)
     print(f"sent {n}" + ("" if acked else " (not all acknowledged within 30 s)"), flush=True)
 

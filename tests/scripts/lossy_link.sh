@@ -17,7 +17,7 @@ for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && bre
 sleep 2
 nft add rule inet kpe_loss in iifname lo meta l4proto udp numgen random mod 100 lt "$LOSS" counter drop
 # The listener subscribes to the inputs too: the publisher waits for both readers.
-KPE_PEER_READERS=2 timeout 150 "$PY" "$peers/dds_peer.py" publish "$N" 4 >"$log/pub.out" 2>&1
+KPE_PEER_READERS="${KPE_PEER_READERS:-2}" KPE_PEER_ACK_WAIT="${KPE_PEER_ACK_WAIT:-1}" timeout 150 "$PY" "$peers/dds_peer.py" publish "$N" 4 >"$log/pub.out" 2>&1
 prc=$?
 wait $listen
 lrc=$?
