@@ -9,7 +9,9 @@ peers="$here/../peers"
 bash "$here/make_keystore.sh" "$DIR/ks" /kpe_encoder /kpe_replay /kpe_record || exit 1
 "$PY" "$peers/make_inputs.py" "$DIR/in.mcap" >/dev/null || exit 1
 export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$DIR/ks"
-params=(-p mode:=both -p dense.height:=3 -p dense.width:=4 -p qos.input:=reliable)
+# exact: a frame pairs with the camera info of its own stamp (over DDS the detections can
+# arrive first; the default, latest, would pair them with the previous one).
+params=(-p mode:=both -p dense.height:=3 -p dense.width:=4 -p qos.input:=reliable -p camera_info_policy:=exact)
 "$KPE" record --out "$DIR/rec.mcap" --ros-args "${params[@]}" >"$DIR/rec.out" 2>"$DIR/rec.err" &
 rec=$!
 "$KPE" run --ros-args "${params[@]}" >"$DIR/node.out" 2>"$DIR/node.err" &
