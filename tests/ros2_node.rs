@@ -299,12 +299,7 @@ fn node_serves_peers_on_cyclone_0_10_from_debian() {
         out.contains("received 30 encodings, 30 detections, 30 camera infos;"),
         "{out}"
     );
-    let checked: u64 = out
-        .split("30 camera infos; ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0);
+    let checked = common::number_after(&out, "30 camera infos; ");
     assert!(checked >= 540, "{out}");
     assert!(
         out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),

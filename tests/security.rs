@@ -34,14 +34,6 @@ fn in_netns(cmd: &str, env: &[(&str, &str)]) -> (i32, String, String) {
     )
 }
 
-fn number_after(text: &str, key: &str) -> u64 {
-    text.split(key)
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
-}
-
 #[test]
 fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
     let cmd = format!("bash {}", script("datafrag_flood.sh").display());
@@ -51,8 +43,8 @@ fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
     // The forged writers were sent ...
     assert!(all.contains("sent 32000 datagrams"), "{all}");
     // ... and the node's peak RSS stayed within 64 MiB of its idle RSS ...
-    let idle = number_after(&all, "rss idle ");
-    let peak = number_after(&all, "peak ");
+    let idle = common::number_after(&all, "rss idle ");
+    let peak = common::number_after(&all, "peak ");
     assert!(
         peak < idle + 64 * 1024,
         "idle {idle} KiB, peak {peak} KiB: {all}"
@@ -175,7 +167,7 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
         all.contains("received 20 encodings, 20 detections, 20 camera infos"),
         "{all}"
     );
-    let checked = number_after(&all, "20 camera infos; ");
+    let checked = common::number_after(&all, "20 camera infos; ");
     assert!(checked >= 360, "{all}");
     assert!(
         all.contains("/detections 20, /camera/image_raw 0, /kpe/encodings 20"),
@@ -224,7 +216,15 @@ fn with_security_forged_fragments_never_reach_a_reader() {
     // 100 forged writers x 40 reader ids, to 32 ports of which the node has 2: every one
     // the node received was dropped as unprotected ...
     assert!(all.contains("sent 128000 datagrams"), "{all}");
-    assert_eq!(number_after(&all, "dropped unprotected: "), 8000, "{all}");
+    assert_eq!(
+        common::number_after(&all, "dropped unprotected: "),
+        8000,
+        "{all}"
+    );
     // ... so none reached the fragment assembler.
-    assert_eq!(number_after(&all, "refused fragmented: "), 0, "{all}");
+    assert_eq!(
+        common::number_after(&all, "refused fragmented: "),
+        0,
+        "{all}"
+    );
 }

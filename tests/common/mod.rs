@@ -334,3 +334,12 @@ pub fn cyclone_010_python() -> String {
     );
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
+
+/// The number right after `key` in `text`; panics (naming both) when there is none.
+pub fn number_after(text: &str, key: &str) -> u64 {
+    text.split(key)
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.trim_end_matches(';').parse().ok())
+        .unwrap_or_else(|| panic!("no number after {key:?} in {text}"))
+}

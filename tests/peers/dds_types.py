@@ -318,17 +318,16 @@ class TransitionEvent(IdlStruct, typename=ros("lifecycle_msgs", "TransitionEvent
     goal_state: State = field(default_factory=State)
 
 
-def lifecycle_services(cyclone_header):
-    """The lifecycle_msgs service types, {service: (Request, Response)}. With
-    `cyclone_header`, each starts with the 16-byte header rmw_cyclonedds_cpp puts in the
-    payload (the client GUID's last 8 bytes, the sequence number as int32 high, uint32 low),
-    which the server echoes before its reply. Built here, once per run, because both layouts
-    share one DDS type name."""
+def service_struct_maker(pkg, cyclone_header):
+    """`struct(srv, part, fields)`: the IDL type `pkg/srv/<srv>_<part>` with `fields`
+    (name, type, default factory), after rmw_cyclonedds_cpp's 16-byte request header when
+    `cyclone_header` (the client GUID's last 8 bytes, the sequence number as int32 high,
+    uint32 low, which the server echoes before its reply). Built per run, because both
+    layouts share one DDS type name."""
     import types
 
     head = [("guid", array[uint8, 8], lambda: [0] * 8), ("seq_high", int32, int), ("seq_low", uint32, int)]
     head = head if cyclone_header else []
-    empty = [("structure_needs_at_least_one_member", uint8, int)]
 
     def struct(srv, part, fields):
         fields = head + fields
@@ -337,9 +336,19 @@ def lifecycle_services(cyclone_header):
             ns["__annotations__"] = {k: t for k, t, _ in fields}
             for k, _, d in fields:
                 ns[k] = field(default_factory=d)
-        cls = types.new_class(f"{srv}_{part}", (IdlStruct,), {"typename": ros("lifecycle_msgs", f"{srv}_{part}", "srv")}, body)
+        cls = types.new_class(f"{srv}_{part}", (IdlStruct,), {"typename": ros(pkg, f"{srv}_{part}", "srv")}, body)
         return final(dataclass(cls))
+    return struct
 
+
+def lifecycle_services(cyclone_header):
+    """The lifecycle_msgs service types, {service: (Request, Response)}. With
+    `cyclone_header`, each starts with the 16-byte header rmw_cyclonedds_cpp puts in the
+    payload (the client GUID's last 8 bytes, the sequence number as int32 high, uint32 low),
+    which the server echoes before its reply. Built here, once per run, because both layouts
+    share one DDS type name."""
+    struct = service_struct_maker("lifecycle_msgs", cyclone_header)
+    empty = [("structure_needs_at_least_one_member", uint8, int)]
     transitions = [("available_transitions", sequence[TransitionDescription], list)]
     return {
         "change_state": (struct("ChangeState", "Request", [("transition", Transition, Transition)]),
@@ -359,21 +368,7 @@ def parameter_services(cyclone_header):
     """The rcl_interfaces services `list_parameters`, `get_parameters` and `set_parameters`,
     {service: (Request, Response)}, with rmw_cyclonedds_cpp's 16-byte header first when
     `cyclone_header` (see `lifecycle_services`)."""
-    import types
-
-    head = [("guid", array[uint8, 8], lambda: [0] * 8), ("seq_high", int32, int), ("seq_low", uint32, int)]
-    head = head if cyclone_header else []
-
-    def struct(srv, part, fields):
-        fields = head + fields
-
-        def body(ns):
-            ns["__annotations__"] = {k: t for k, t, _ in fields}
-            for k, _, d in fields:
-                ns[k] = field(default_factory=d)
-        cls = types.new_class(f"{srv}_{part}", (IdlStruct,), {"typename": ros("rcl_interfaces", f"{srv}_{part}", "srv")}, body)
-        return final(dataclass(cls))
-
+    struct = service_struct_maker("rcl_interfaces", cyclone_header)
     return {
         "list_parameters": (struct("ListParameters", "Request", [("prefixes", sequence[str], list), ("depth", uint64, int)]),
                             struct("ListParameters", "Response", [("result", ListParametersResult, ListParametersResult)])),
