@@ -171,10 +171,17 @@ fn defaults_are_specs() {
         .map(|s| s.name)
         .filter(|n| !spec.iter().any(|(s, _)| s == n) && !n.starts_with("topics."))
         .collect();
-    // annotations.enabled is issue 17's (Foxglove), not yet in SPEC's list.
+    // annotations.enabled is issue 17's (Foxglove), the qos depths issue 18's (faults on
+    // the wire); SPEC's list does not have them yet.
     assert_eq!(
         extra,
-        ["limits.max_message_bytes", "annotations.enabled"],
+        [
+            "qos.input_depth",
+            "qos.output_history",
+            "qos.output_depth",
+            "limits.max_message_bytes",
+            "annotations.enabled"
+        ],
         "parameters SPEC lacks"
     );
     assert_eq!(checked, PARAMETERS.len() - 4 - extra.len(), "{spec:?}");

@@ -74,8 +74,14 @@ kpe_encoder:
       # topic name. start-up. Output kpe_msgs/RoiEncodingArray.
       output: /kpe/encodings
     qos:
-      # sensor_data | reliable. start-up. Input QoS: sensor_data (best effort, keep last 5) or reliable.
+      # sensor_data | reliable. start-up. Input QoS: sensor_data (best effort) or reliable.
       input: sensor_data
+      # 1..10000. start-up. History depth of the input subscriptions.
+      input_depth: 10
+      # keep_last | keep_all. start-up. keep_last (a newer frame replaces the oldest, acknowledged or not) or keep_all.
+      output_history: keep_last
+      # 1..10000. start-up. Frames the output keeps for repairs (keep_all: unacknowledged ones).
+      output_depth: 30
     transport:
       # bool. start-up. Publish kpe_msgs/RoiEncodingArray over ROS 2.
       ros2: true

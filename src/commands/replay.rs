@@ -16,6 +16,7 @@ use crate::config::{Parameters, RosArgs};
 use crate::io::mcap::{
     BackgroundWriter, InputLog, QosProfile, ReadOutcome, Ros2McapWriter, WriterOptions,
 };
+use crate::io::ros2::graph::output_qos;
 use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
 use crate::io::wiring::{self, Topics};
 use crate::io::{McapOutput, OutputError, Outputs};
@@ -236,7 +237,9 @@ fn open_outputs(
     }
     let mut replay = None;
     if opts.ros2 {
-        let (mut r, output) = Ros2Replay::new(ros, &topics.output).map_err(anyhow::Error::from)?;
+        let qos = output_qos(params.qos_output_history, params.qos_output_depth);
+        let (mut r, output) =
+            Ros2Replay::new(ros, &topics.output, qos).map_err(anyhow::Error::from)?;
         if opts.publish_inputs {
             declare_inputs(log, &mut r);
         }

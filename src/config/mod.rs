@@ -16,7 +16,7 @@ pub use calibration::{CalibrationFileError, load_calibration, parse_calibration}
 pub use param_value::{Choice, Kind, ParamValue, TextRule};
 pub use parameter_docs::{default_yaml, markdown_table};
 pub use parameter_table::{PARAMETERS, ParamSpec, parameter_names, spec};
-pub use parameters::{NO_SUCH_PARAMETER, ParamError, Parameters, QosInput};
+pub use parameters::{NO_SUCH_PARAMETER, OutputHistory, ParamError, Parameters, QosInput};
 pub use params_file::{ParamsFileError, load_params_file, parse_params_file};
 pub use ros_args::{RosArgs, RosArgsError, split_ros_args};
 pub use text_file::{MAX_TEXT_FILE_BYTES, read_text_file};

@@ -4,7 +4,7 @@
 
 use serde_yaml::Value;
 
-use super::parameters::{ParamError, QosInput};
+use super::parameters::{OutputHistory, ParamError, QosInput};
 use crate::encoding::{Aspect, DenseLayout, EncodingKind, Interpolation, Outside, SparsePoints};
 use crate::geometry::LensMode;
 use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode};
@@ -333,6 +333,13 @@ impl Choice for QosInput {
     const OPTIONS: &'static [(&'static str, Self)] = &[
         ("sensor_data", QosInput::SensorData),
         ("reliable", QosInput::Reliable),
+    ];
+}
+
+impl Choice for OutputHistory {
+    const OPTIONS: &'static [(&'static str, Self)] = &[
+        ("keep_last", OutputHistory::KeepLast),
+        ("keep_all", OutputHistory::KeepAll),
     ];
 }
 

@@ -314,7 +314,28 @@ pub static PARAMETERS: &[ParamSpec] = &[
         qos_input,
         Kind::Choice,
         START_UP,
-        "Input QoS: sensor_data (best effort, keep last 5) or reliable."
+        "Input QoS: sensor_data (best effort) or reliable."
+    ),
+    row!(
+        "qos.input_depth",
+        qos_input_depth,
+        int(1, 10000),
+        START_UP,
+        "History depth of the input subscriptions."
+    ),
+    row!(
+        "qos.output_history",
+        qos_output_history,
+        Kind::Choice,
+        START_UP,
+        "keep_last (a newer frame replaces the oldest, acknowledged or not) or keep_all."
+    ),
+    row!(
+        "qos.output_depth",
+        qos_output_depth,
+        int(1, 10000),
+        START_UP,
+        "Frames the output keeps for repairs (keep_all: unacknowledged ones)."
     ),
     row!(
         "transport.ros2",

@@ -27,6 +27,18 @@ pub enum QosInput {
     Reliable,
 }
 
+/// What the output writer keeps for repairs (`qos.output_history`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OutputHistory {
+    /// The newest `qos.output_depth` frames; a newer frame replaces the oldest, acknowledged
+    /// or not (a slow subscriber loses frames, the others do not).
+    #[default]
+    KeepLast,
+    /// Every frame until each reliable subscriber acknowledged it, up to
+    /// `qos.output_depth` outstanding; beyond that a frame is not published (counted).
+    KeepAll,
+}
+
 /// All node parameters, with SPEC §5's defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameters {
@@ -56,6 +68,11 @@ pub struct Parameters {
     pub topic_detections: String,
     pub topic_output: String,
     pub qos_input: QosInput,
+    /// History depth of the input subscriptions.
+    pub qos_input_depth: u32,
+    pub qos_output_history: OutputHistory,
+    /// Frames the output writer holds for repairs.
+    pub qos_output_depth: u32,
     pub transport_ros2: bool,
     pub transport_iceoryx2: bool,
     pub iceoryx2_service: String,
@@ -98,6 +115,9 @@ impl Default for Parameters {
             topic_detections: "/detections".into(),
             topic_output: "/kpe/encodings".into(),
             qos_input: QosInput::SensorData,
+            qos_input_depth: 10,
+            qos_output_history: OutputHistory::KeepLast,
+            qos_output_depth: 30,
             transport_ros2: true,
             transport_iceoryx2: false,
             iceoryx2_service: "kpe/encodings".into(),

@@ -17,6 +17,10 @@ pub struct Snapshot<'a> {
     pub counters: &'a Counters,
     pub shm: Option<&'a ShmCounters>,
     pub ros2_published: u64,
+    /// Frames DDS refused at once (each subscriber lost them).
+    pub ros2_refused: u64,
+    /// Input messages their publishers sent that never arrived.
+    pub inputs_lost: u64,
     pub last_problem: Option<&'a Problem>,
     /// Which clock stamps the report (`use_sim_time`), as the inputs status shows it.
     pub clock: &'a str,
@@ -94,6 +98,9 @@ impl DiagnosticsState {
             secs: period.as_secs_f64().max(1e-3),
         };
         let mut inputs = self.input_status(node, &p);
+        inputs
+            .values
+            .push(kv("input messages lost in transit", now.inputs_lost));
         inputs.values.push(kv("clock", now.clock));
         match now.lifecycle {
             None => inputs.values.push(kv("lifecycle", "unmanaged")),
@@ -252,6 +259,11 @@ fn encoding_status(
 fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
     let mut values = vec![
         kv("ros2 frames published", now.ros2_published),
+        kv("ros2 frames refused by DDS", now.ros2_refused),
+        kv(
+            "DDS samples replaced unacknowledged",
+            super::graph::replaced_unacknowledged_samples(),
+        ),
         kv("security", now.security),
         kv(
             "DDS fragmented samples refused",
@@ -260,6 +272,10 @@ fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
     ];
     let mut level = DiagnosticStatus::OK;
     let mut message = "ok".to_string();
+    if now.ros2_refused > 0 {
+        level = DiagnosticStatus::WARN;
+        message = "some frames did not reach ROS 2".into();
+    }
     if let Some(s) = now.shm {
         values.push(kv("iceoryx2 frames sent", s.frames_sent));
         values.push(kv("iceoryx2 loan failures", s.loan_failures));
@@ -281,6 +297,8 @@ mod tests {
             counters: c,
             shm: None,
             ros2_published: published,
+            ros2_refused: 0,
+            inputs_lost: 0,
             last_problem: problem,
             clock: "wall",
             lifecycle: None,

@@ -12,7 +12,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::security::{self, Security, SecurityError};
-use crate::config::{NODE_NAME, QosInput, RosArgs};
+use crate::config::{NODE_NAME, OutputHistory, QosInput, RosArgs};
 
 #[derive(Debug, Error)]
 pub enum GraphError {
@@ -59,11 +59,42 @@ pub const RELIABLE_10: QosProfile = QosProfile {
     ..QosProfile::subscription_default()
 };
 
-pub fn input_qos(q: QosInput) -> QosProfile {
+/// The inputs' profile: `qos.input` with `qos.input_depth`.
+pub fn input_qos(q: QosInput, depth: u32) -> QosProfile {
+    let history = History::KeepLast {
+        depth: depth.max(1) as usize,
+    };
     match q {
-        QosInput::SensorData => SENSOR_DATA,
-        QosInput::Reliable => RELIABLE_10,
+        QosInput::SensorData => SENSOR_DATA.history(history),
+        QosInput::Reliable => RELIABLE_10.history(history),
     }
+}
+
+/// The encodings' profile: reliable, volatile, `qos.output_history` with
+/// `qos.output_depth`. It never waits: with keep_last a newer frame replaces the oldest
+/// (the vendored RustDDS patch), with keep_all a frame beyond `depth` unacknowledged
+/// ones is refused at once and counted by the caller.
+pub fn output_qos(history: OutputHistory, depth: u32) -> QosProfile {
+    let depth = depth.max(1) as usize;
+    let profile = QosProfile {
+        reliability: Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        },
+        ..RELIABLE_10
+    };
+    match history {
+        OutputHistory::KeepLast => profile.history(History::KeepLast { depth }),
+        OutputHistory::KeepAll => QosProfile {
+            max_samples: Some(depth),
+            ..profile.history(History::KeepAll)
+        },
+    }
+}
+
+/// Samples of the process's reliable keep-last writers replaced before every reader had
+/// acknowledged them (a slow or unreachable subscriber's loss; the vendored RustDDS patch).
+pub fn replaced_unacknowledged_samples() -> u64 {
+    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged()
 }
 
 /// `ROS_DOMAIN_ID`, default 0.

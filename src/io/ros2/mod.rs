@@ -15,6 +15,7 @@ mod ros_output;
 pub mod ros_params;
 pub mod runtime;
 pub mod security;
+mod sequence_gaps;
 
 pub use graph::{GraphError, RosGraph};
 pub use node::{NodeError, run};

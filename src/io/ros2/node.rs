@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::{
-    MessageInfo, NodeOptions, Publisher, ReadResult, RmwRequestId, Subscription,
+    Gid, MessageInfo, NodeOptions, Publisher, ReadResult, RmwRequestId, Subscription,
     ros2::LogLevel as RosLogLevel, rosout::RosoutRaw,
 };
 use thiserror::Error;
@@ -21,13 +21,14 @@ use super::diagnostics;
 use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
 use super::graph::{
     GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, bound_fragmented_samples, input_qos,
-    service_mapping,
+    output_qos, replaced_unacknowledged_samples, service_mapping,
 };
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
 use super::ros_output::RosOutput;
 use super::ros_params;
 use super::runtime::{Shutdown, block_on};
+use super::sequence_gaps::SequenceGaps;
 use crate::config::{NODE_NAME, Parameters, RosArgs};
 use crate::io::outputs::{OutputError, Outputs};
 use crate::io::wiring::{self, Topics, WiringError};
@@ -137,7 +138,7 @@ struct Inputs {
 
 impl Inputs {
     fn new(graph: &mut RosGraph, topics: &Topics, params: &Parameters) -> Result<Self, GraphError> {
-        let qos = input_qos(params.qos_input);
+        let qos = input_qos(params.qos_input, params.qos_input_depth);
         Ok(Self {
             info: graph.subscription(&topics.camera_info, CameraInfo::TYPE_NAME, qos.clone())?,
             detections: graph.subscription(
@@ -214,6 +215,8 @@ struct NodeState {
     active: bool,
     /// Inputs dropped while inactive.
     discarded: u64,
+    /// Input messages lost in transit, per input.
+    gaps: [SequenceGaps<Gid>; 3],
 }
 
 /// What a configured node's loop ends with.
@@ -227,7 +230,8 @@ impl NodeState {
         let mut outputs = Outputs::default();
         outputs.shm = wiring::shm_publisher(params, params.transport_iceoryx2)?;
         if params.transport_ros2 {
-            outputs.ros2 = Some(RosOutput::new(graph, &topics.output)?);
+            let qos = output_qos(params.qos_output_history, params.qos_output_depth);
+            outputs.ros2 = Some(RosOutput::new(graph, &topics.output, qos)?);
         }
         Ok(Self {
             pipeline: wiring::pipeline(params)?,
@@ -241,6 +245,7 @@ impl NodeState {
             last_report_sim: None,
             active: false,
             discarded: 0,
+            gaps: Default::default(),
         })
     }
 
@@ -265,7 +270,22 @@ impl NodeState {
         self.active
     }
 
+    /// Counts the messages a publisher sent between this one and its previous one that
+    /// never arrived.
+    fn note_sequence(&mut self, input: usize, info: &MessageInfo) {
+        if let Some(g) = self.gaps.get_mut(input) {
+            g.note(info.publisher_gid(), info.sequence_number());
+        }
+    }
+
+    fn lost_in_transit(&self) -> u64 {
+        self.gaps.iter().map(|g| g.lost).sum()
+    }
+
     fn on_info(&mut self, r: ReadResult<(CameraInfo, MessageInfo)>) {
+        if let Ok((_, info)) = &r {
+            self.note_sequence(0, info);
+        }
         if self.accepts() {
             match r {
                 Ok((m, _)) => self.pipeline.push_camera_info(m),
@@ -280,6 +300,9 @@ impl NodeState {
         &mut self,
         r: ReadResult<(Detection2DArray, MessageInfo)>,
     ) -> Result<(), NodeError> {
+        if let Ok((_, info)) = &r {
+            self.note_sequence(1, info);
+        }
         if !self.accepts() {
             return Ok(());
         }
@@ -297,6 +320,9 @@ impl NodeState {
     }
 
     fn on_image(&mut self, r: ReadResult<(Image, MessageInfo)>) -> Result<(), NodeError> {
+        if let Ok((_, info)) = &r {
+            self.note_sequence(2, info);
+        }
         if !self.accepts() {
             return Ok(());
         }
@@ -400,6 +426,8 @@ impl NodeState {
                 counters: self.pipeline.counters(),
                 shm: self.outputs.shm.as_ref().map(|s| &s.counters),
                 ros2_published: self.outputs.ros2.as_ref().map_or(0, |r| r.published),
+                ros2_refused: self.outputs.ros2.as_ref().map_or(0, |r| r.refused),
+                inputs_lost: self.lost_in_transit(),
                 last_problem: problem.as_ref(),
                 clock: &clock,
                 lifecycle,
@@ -614,10 +642,20 @@ async fn shut_down(graph: &RosGraph, state: &mut NodeState) -> Result<(), NodeEr
     let msg = format!("shutting down after {} frames", c.frames_out);
     log(graph, state.report_clock().0, RosLogLevel::Info, &msg);
     tokio::time::sleep(SHUTDOWN_LINGER).await;
-    let published = state.outputs.ros2.as_ref().map_or(0, |r| r.published);
+    let (published, refused) = state
+        .outputs
+        .ros2
+        .as_ref()
+        .map_or((0, 0), |r| (r.published, r.refused));
     eprintln!(
-        "kpe_node: {} frames in, {} encoded, {} published",
-        c.frames_in, c.frames_out, published
+        "kpe_node: {} frames in, {} encoded, {} published, {} refused by DDS; \
+         {} input messages lost in transit, {} samples replaced unacknowledged",
+        c.frames_in,
+        c.frames_out,
+        published,
+        refused,
+        state.lost_in_transit(),
+        replaced_unacknowledged_samples(),
     );
     Ok(())
 }

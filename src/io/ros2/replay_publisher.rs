@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use ros2_client::{NodeOptions, Publisher};
+use ros2_client::{NodeOptions, Publisher, QosProfile};
 
 use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;
@@ -39,9 +39,13 @@ fn is_cdr_le(bytes: &[u8]) -> bool {
 
 impl Ros2Replay {
     /// The node, and the encodings' publisher on `output_topic` for the replay's outputs.
-    pub fn new(ros: &RosArgs, output_topic: &str) -> Result<(Self, RosOutput), GraphError> {
+    pub fn new(
+        ros: &RosArgs,
+        output_topic: &str,
+        output_qos: QosProfile,
+    ) -> Result<(Self, RosOutput), GraphError> {
         let mut graph = RosGraph::new(ros, NODE_NAME, NodeOptions::new())?;
-        let output = RosOutput::new(&mut graph, output_topic)?;
+        let output = RosOutput::new(&mut graph, output_topic, output_qos)?;
         let replay = Self {
             graph,
             inputs: BTreeMap::new(),
