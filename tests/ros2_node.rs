@@ -312,6 +312,34 @@ fn node_serves_peers_on_cyclone_0_10_from_debian() {
 }
 
 #[test]
+fn node_serves_a_fast_dds_peer_with_ros2_type_and_topic_names() {
+    // Fast DDS is the DDS of rmw_fastrtps_cpp, ROS 2's default RMW: a C++ peer on Debian's
+    // libfastrtps (2.9) publishes under `sensor_msgs::msg::dds_::CameraInfo_` on
+    // `rt/camera/camera_info` and the like, and receives the encodings.
+    let peer = common::fastdds_peer();
+    let (ok, out) = in_netns("node_fastdds.sh", &[("PEER", peer.as_str()), ("N", "30")]);
+    assert!(ok, "{out}");
+    assert!(out.contains("peer: Fast DDS 2.9"), "{out}");
+    assert!(out.contains("received 30 encodings"), "{out}");
+    assert!(
+        out.contains("ok 30 frames from Fast DDS, once and in order,"),
+        "{out}"
+    );
+    assert!(
+        common::number_after(&out, "once and in order, ") >= 540,
+        "{out}"
+    );
+    assert!(
+        out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),
+        "{out}"
+    );
+    println!(
+        "{}",
+        out.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
+    );
+}
+
+#[test]
 fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
     // ros2 param on rmw_cyclonedds_cpp puts a 16-byte header before the request; on
     // rmw_fastrtps_cpp the identity rides in inline QoS. The node answers the layout its

@@ -335,6 +335,26 @@ pub fn cyclone_010_python() -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
+/// The Fast DDS peer (tests/peers/fastdds_peer.cpp) built with g++ against Debian's
+/// libfastrtps-dev (Fast DDS 2.9), into target/tmp.
+pub fn fastdds_peer() -> String {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/peers/fastdds_peer.cpp");
+    let bin = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fastdds_peer");
+    let out = Command::new("g++")
+        .args(["-std=c++17", "-O1", "-o"])
+        .arg(&bin)
+        .arg(&src)
+        .args(["-lfastrtps", "-lfastcdr"])
+        .output()
+        .expect("run g++ (the Fast DDS peer needs g++ and libfastrtps-dev)");
+    assert!(
+        out.status.success(),
+        "the Fast DDS peer did not build (libfastrtps-dev?):\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    bin.to_string_lossy().into_owned()
+}
+
 /// The number right after `key` in `text`; panics (naming both) when there is none.
 pub fn number_after(text: &str, key: &str) -> u64 {
     text.split(key)
