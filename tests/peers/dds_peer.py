@@ -483,8 +483,12 @@ def listen(n_enc, n_det, timeout, frames=None):
     print("listening", flush=True)  # the scripts start the publishers after this line
     enc, det, info = [], [], []
     end = time.monotonic() + timeout
+    first_last = []
     while (len(enc) < n_enc or len(det) < n_det) and time.monotonic() < end:
-        enc += valid(enc_r.take(N=100))
+        new = valid(enc_r.take(N=100))
+        if new:
+            first_last = [first_last[0] if first_last else time.monotonic(), time.monotonic()]
+        enc += new
         det += valid(det_r.take(N=100))
         info += valid(info_r.take(N=100))
         time.sleep(0.01)
@@ -492,7 +496,8 @@ def listen(n_enc, n_det, timeout, frames=None):
     enc += valid(enc_r.take(N=1000))
     info += valid(info_r.take(N=1000))
     stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc]
-    print(f"arrived {len(enc)} encodings, {len(set(stamps))} distinct", flush=True)
+    spread = f"{first_last[1] - first_last[0]:.2f}" if first_last else "n/a"
+    print(f"arrived {len(enc)} encodings, {len(set(stamps))} distinct, over {spread} s", flush=True)
     assert len(set(stamps)) == len(enc), "an encoding twice"
     assert all(len(m.rois) > 0 and m.num_frequencies == 4 for m in enc)
     checked = 0
@@ -525,6 +530,64 @@ def diag(key, secs):
     print(f"{key}={found[0]}", flush=True)
 
 
+def index_of(stamp):
+    """The frame number `publish` gave a stamp (stamp_of's inverse)."""
+    t = stamp.sec * 10**9 + stamp.nanosec - 1_750_000_000 * 10**9
+    return round(t / 33_333_333)
+
+
+def arrivals(secs, outage_file):
+    """Through a link outage (tests/scripts/link_down.sh): takes encodings for `secs`,
+    each checked in f64, none twice, in stamp order; then reads the outage's monotonic
+    start and end from `outage_file` and prints how many frames came before, during and
+    after it, how soon after recovery the first one came, and the node's count of inputs
+    lost in transit from its latest diagnostics."""
+    p = Peer()
+    enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
+    diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
+    print(f"peer: Cyclone DDS {peer_version()}", flush=True)
+    print("listening", flush=True)
+    got, lost = [], None
+    end = time.monotonic() + secs
+    while time.monotonic() < end:
+        now = time.monotonic()
+        got += [(index_of(m.header.stamp), now, m) for m in valid(enc_r.take(N=100))]
+        for a in valid(diag_r.take(N=100)):
+            for st in a.status:
+                lost = {kv.key: kv.value for kv in st.values}.get("input messages lost in transit", lost)
+        time.sleep(0.01)
+    idx = [i for i, _, _ in got]
+    assert len(set(idx)) == len(idx), "an encoding twice"
+    assert idx == sorted(idx), "out of order"
+    checked = sum(check_message(m, camera_info(stamp_of(i)), detections(stamp_of(i), i), 4) for i, _, m in got)
+    with open(outage_file) as f:
+        down, up = (float(x) for x in f.read().split())
+    before = sum(1 for _, t, _ in got if t < down)
+    during = sum(1 for _, t, _ in got if down <= t < up)
+    after = [t for _, t, _ in got if t >= up]
+    first = f"{after[0] - up:.2f}" if after else "never"
+    print(f"outage {up - down:.1f} s: {before} frames before, {during} during, {len(after)} after; "
+          f"first after recovery in {first} s; {checked} ROIs checked against f64; "
+          f"diagnostics: input messages lost in transit {lost}", flush=True)
+
+
+def slow(secs):
+    """A subscriber that reads one encoding a second from a reader that holds five (keep
+    all, resource limits): it stops acknowledging, as a stalled process would."""
+    p = Peer()
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepAll,
+              Policy.ResourceLimits(max_samples=5, max_instances=1, max_samples_per_instance=5),
+              Policy.DataRepresentation(use_cdrv0_representation=True))
+    r = DataReader(p.dp, Topic(p.dp, "rt/kpe/encodings", T.RoiEncodingArray), qos=qos)
+    print("listening", flush=True)
+    n, end = 0, time.monotonic() + secs
+    while time.monotonic() < end:
+        n += len(valid(r.take(N=1)))
+        time.sleep(1.0)
+    print(f"slow subscriber read {n} encodings", flush=True)
+    os._exit(0)  # Cyclone's participant teardown can hang on a reader left full
+
+
 if __name__ == "__main__":
     mode = sys.argv[1]
     if mode == "check":
@@ -532,6 +595,10 @@ if __name__ == "__main__":
     elif mode == "publish":
         first = int(sys.argv[5]) if len(sys.argv) > 5 and sys.argv[4] == "--from" else 0
         publish(int(sys.argv[2]), float(sys.argv[3]), first)
+    elif mode == "arrivals":
+        arrivals(float(sys.argv[2]), sys.argv[3])
+    elif mode == "slow":
+        slow(float(sys.argv[2]))
     elif mode == "simtime":
         simtime(float(sys.argv[2]))
     elif mode == "clock":

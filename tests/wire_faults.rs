@@ -1,0 +1,105 @@
+//! Faults on the wire (issue 18), made by nftables inside the private network namespace
+//! (`tests/scripts/netns.sh`): random loss of every UDP datagram on loopback, a link that
+//! goes down for 5 s, and a subscriber that reads slower than the node publishes. The peers
+//! are Cyclone DDS 11 (`tests/peers/dds_peer.py`); every encoding is checked in f64.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
+    let script = |n: &str| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/scripts")
+            .join(n)
+    };
+    let out = Command::new("bash")
+        .arg(script("netns.sh"))
+        .arg("bash")
+        .arg(script(name))
+        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
+        .env("PY", common::python())
+        .envs(env.iter().copied())
+        .output()
+        .expect("run the namespace script");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+#[test]
+fn at_30_percent_loss_every_frame_arrives_once_and_in_order() {
+    // Loss both ways from before the publisher starts: discovery, data and repairs all
+    // suffer it. Before the RustDDS lease patch one run in three lost the frames after a
+    // Cyclone participant's single dropped SPDP announcement (docs/reliability.md).
+    let (ok, out) = in_netns("lossy_link.sh", &[("LOSS", "30"), ("N", "24")]);
+    assert!(ok, "{out}");
+    assert!(out.contains("arrived 24 encodings, 24 distinct"), "{out}");
+    assert!(
+        common::number_after(&out, "datagrams dropped: ") > 50,
+        "{out}"
+    );
+    assert!(
+        out.contains("kpe_node: 24 frames in, 24 encoded, 24 published, 0 refused by DDS"),
+        "{out}"
+    );
+    let checked = common::number_after(&out, "24 camera infos; ");
+    assert!(checked >= 24 * 18, "{out}");
+}
+
+#[test]
+fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
+    let (ok, out) = in_netns("link_down.sh", &[]);
+    assert!(ok, "{out}");
+    // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
+    // (A datagram already past the filter when it closes may still arrive.)
+    let before = common::number_after(&out, " s: ");
+    let during = common::number_after(&out, " frames before, ");
+    let after = common::number_after(&out, " during, ");
+    assert!(during <= 2, "{out}");
+    assert!(before >= 20 && after >= 20, "{out}");
+    let first = out
+        .split("first after recovery in ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no recovery time in {out}"));
+    assert!(
+        first <= 2.0,
+        "frames resumed {first} s after recovery\n{out}"
+    );
+    // The node kept running and counted what the outage took, in diagnostics too.
+    let lost = common::number_after(&out, "input messages lost in transit ");
+    let frames_in = common::number_after(&out, "kpe_node: ");
+    assert!(lost >= 60, "{out}");
+    assert_eq!(frames_in, before + during + after, "{out}");
+    assert!(150 * 2 - 2 * frames_in <= lost + 6, "{out}");
+}
+
+#[test]
+fn a_slow_subscriber_never_holds_up_the_node_and_its_loss_is_counted() {
+    let (ok, out) = in_netns("slow_subscriber.sh", &[]);
+    assert!(ok, "{out}");
+    // The fast listener got every frame, once, in order, as fast as they were sent.
+    assert!(out.contains("arrived 150 encodings, 150 distinct"), "{out}");
+    let spread = out
+        .split("distinct, over ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no spread in {out}"));
+    assert!(spread < 10.0, "150 frames at 30 Hz took {spread} s\n{out}");
+    assert!(
+        out.contains("kpe_node: 150 frames in, 150 encoded, 150 published, 0 refused by DDS"),
+        "{out}"
+    );
+    // The slow one read a few; what it never got was replaced in the writer, and counted.
+    let read = common::number_after(&out, "slow subscriber read ");
+    let replaced = common::number_after(&out, "lost in transit, ");
+    assert!(read < 50, "{out}");
+    assert!(replaced >= 150 - 30 - read, "{out}");
+}
