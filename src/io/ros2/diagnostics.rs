@@ -19,6 +19,8 @@ pub struct Snapshot<'a> {
     pub ros2_published: u64,
     /// Frames DDS refused at once (each subscriber lost them).
     pub ros2_refused: u64,
+    /// Frames the output replaced before a slow subscriber acknowledged them.
+    pub ros2_replaced: u64,
     /// Input messages their publishers sent that never arrived.
     pub inputs_lost: u64,
     pub last_problem: Option<&'a Problem>,
@@ -260,10 +262,7 @@ fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
     let mut values = vec![
         kv("ros2 frames published", now.ros2_published),
         kv("ros2 frames refused by DDS", now.ros2_refused),
-        kv(
-            "DDS samples replaced unacknowledged",
-            super::graph::replaced_unacknowledged_samples(),
-        ),
+        kv("ros2 frames replaced unacknowledged", now.ros2_replaced),
         kv("security", now.security),
         kv(
             "DDS fragmented samples refused",
@@ -298,6 +297,7 @@ mod tests {
             shm: None,
             ros2_published: published,
             ros2_refused: 0,
+            ros2_replaced: 0,
             inputs_lost: 0,
             last_problem: problem,
             clock: "wall",

@@ -91,10 +91,10 @@ pub fn output_qos(history: OutputHistory, depth: u32) -> QosProfile {
     }
 }
 
-/// Samples of the process's reliable keep-last writers replaced before every reader had
-/// acknowledged them (a slow or unreachable subscriber's loss; the vendored RustDDS patch).
-pub fn replaced_unacknowledged_samples() -> u64 {
-    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged()
+/// Frames `publisher` replaced before every reader had acknowledged them (a slow or
+/// unreachable subscriber's loss; the vendored RustDDS patch).
+pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
+    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged(publisher.guid())
 }
 
 /// `ROS_DOMAIN_ID`, default 0.

@@ -21,7 +21,7 @@ use super::diagnostics;
 use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
 use super::graph::{
     GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, bound_fragmented_samples, input_qos,
-    output_qos, replaced_unacknowledged_samples, service_mapping,
+    output_qos, service_mapping,
 };
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
@@ -427,6 +427,7 @@ impl NodeState {
                 shm: self.outputs.shm.as_ref().map(|s| &s.counters),
                 ros2_published: self.outputs.ros2.as_ref().map_or(0, |r| r.published),
                 ros2_refused: self.outputs.ros2.as_ref().map_or(0, |r| r.refused),
+                ros2_replaced: self.outputs.ros2.as_ref().map_or(0, RosOutput::replaced),
                 inputs_lost: self.lost_in_transit(),
                 last_problem: problem.as_ref(),
                 clock: &clock,
@@ -642,20 +643,20 @@ async fn shut_down(graph: &RosGraph, state: &mut NodeState) -> Result<(), NodeEr
     let msg = format!("shutting down after {} frames", c.frames_out);
     log(graph, state.report_clock().0, RosLogLevel::Info, &msg);
     tokio::time::sleep(SHUTDOWN_LINGER).await;
-    let (published, refused) = state
+    let (published, refused, replaced) = state
         .outputs
         .ros2
         .as_ref()
-        .map_or((0, 0), |r| (r.published, r.refused));
+        .map_or((0, 0, 0), |r| (r.published, r.refused, r.replaced()));
     eprintln!(
         "kpe_node: {} frames in, {} encoded, {} published, {} refused by DDS; \
-         {} input messages lost in transit, {} samples replaced unacknowledged",
+         {} input messages lost in transit, {} frames replaced unacknowledged",
         c.frames_in,
         c.frames_out,
         published,
         refused,
         state.lost_in_transit(),
-        replaced_unacknowledged_samples(),
+        replaced,
     );
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 use ros2_client::{Publisher, QosProfile};
 
-use super::graph::{GraphError, RosGraph};
+use super::graph::{GraphError, RosGraph, replaced_unacknowledged};
 use super::raw_cdr::RawCdr;
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
@@ -34,5 +34,10 @@ impl RosOutput {
             Ok(()) => self.published += 1,
             Err(_) => self.refused += 1,
         }
+    }
+
+    /// Frames replaced in the writer before some subscriber had acknowledged them.
+    pub fn replaced(&self) -> u64 {
+        replaced_unacknowledged(&self.publisher)
     }
 }
