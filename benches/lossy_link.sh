@@ -15,7 +15,7 @@ for i in $(seq 1 "$runs"); do
   out=$(LOSS=$loss N=24 timeout 200 bash tests/scripts/netns.sh bash tests/scripts/lossy_link.sh 2>&1)
   got=$(echo "$out" | grep -o 'arrived [0-9]* encodings, [0-9]* distinct' | grep -o '[0-9]* distinct' | grep -o '[0-9]*' | head -1)
   node=$(echo "$out" | grep -o 'kpe_node: [0-9]* frames in' | grep -o '[0-9]*' | head -1)
-  echo "run $i: ${got:-0} of 24 frames delivered (node received ${node:-0}); $(echo "$out" | grep -o 'datagrams dropped: [0-9]*')"
+  echo "run $i: ${got:-0} of 24 frames delivered (node received ${node:-0}); $(echo "$out" | grep -o 'datagrams dropped: [0-9]* (SPDP multicast: [0-9]*)')"
   total=$((total + ${got:-0}))
 done
 echo "loss $loss%${3:+ ($3)}: $total of $((24 * runs)) frames delivered over $runs runs"
