@@ -8,14 +8,21 @@ set -u
 peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
 "$PY" "$peers/fastdds_frames.py" make "$N" "$log/frames.bin" || exit 1
-"$KPE" run --ros-args -p qos.input:=reliable -p camera_info_policy:=exact >"$log/node.out" 2>"$log/node.err" &
+# LOSS (default 0): nftables drops that % of UDP on loopback, both ways, throughout.
+if [ "${LOSS:-0}" -gt 0 ]; then
+  nft add table inet kpe_loss && nft add chain inet kpe_loss in '{ type filter hook input priority 0; }' &&
+    nft add rule inet kpe_loss in iifname lo meta l4proto udp numgen random mod 100 lt "$LOSS" counter drop || exit 1
+fi
+[ -n "${SNIFF:-}" ] && { python3 "$SNIFF" "$log/sniff.txt" 60 & sleep 0.5; }
+RUST_LOG="${RUST_LOG:-off}" "$KPE" run --ros-args -p qos.input:=reliable -p camera_info_policy:=exact >"$log/node.out" 2>"$log/node.err" &
 node=$!
 timeout 120 "$PEER" "$log/frames.bin" "$log/encodings.bin" "$N" 10 30 >"$log/peer.out" 2>&1
 prc=$?
 kill -INT $node
 wait $node
 nrc=$?
-cat "$log/peer.out"
+[ "${LOSS:-0}" -gt 0 ] && nft list chain inet kpe_loss in | grep -o 'packets [0-9]*' && nft delete table inet kpe_loss
+echo "logs: $log"; cat "$log/peer.out"
 grep -h 'kpe_node:' "$log/node.err"
 "$PY" "$peers/fastdds_frames.py" check "$N" "$log/encodings.bin"
 crc=$?
