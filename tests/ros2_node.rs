@@ -312,6 +312,20 @@ fn node_serves_peers_on_cyclone_0_10_from_debian() {
 }
 
 #[test]
+fn a_frame_goes_out_when_its_camera_info_completes_it() {
+    // Detections first, camera info 50 ms later (camera_info_policy exact): before the fix
+    // the node sent a frame only with the next detections, so the last one waited until
+    // shutdown (found by the Fast DDS peer, whose two writers' samples come in either order).
+    let (ok, out) = in_netns("node_info_after.sh", &[]);
+    assert!(ok, "{out}");
+    assert!(out.contains("arrived 5 encodings, 5 distinct"), "{out}");
+    assert!(
+        common::number_after(&out, "5 camera infos; ") >= 90,
+        "{out}"
+    );
+}
+
+#[test]
 fn node_serves_a_fast_dds_peer_with_ros2_type_and_topic_names() {
     // Fast DDS is the DDS of rmw_fastrtps_cpp, ROS 2's default RMW: a C++ peer on Debian's
     // libfastrtps (2.9) publishes under `sensor_msgs::msg::dds_::CameraInfo_` on

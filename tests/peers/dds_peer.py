@@ -283,10 +283,18 @@ def publish(n, rate, first=0):
     p = Peer()
     p.wait_matched()
     time.sleep(0.3)
+    # KPE_PEER_ORDER=detections-first: each frame's detections, then 50 ms later its camera
+    # info (as two DDS topics may arrive in either order).
+    info_last = os.environ.get("KPE_PEER_ORDER") == "detections-first"
     for i in range(first, first + n):
         s = stamp_of(i)
-        p.info_w.write(camera_info(s))
-        p.det_w.write(detections(s, i))
+        if info_last:
+            p.det_w.write(detections(s, i))
+            time.sleep(0.05)
+            p.info_w.write(camera_info(s))
+        else:
+            p.info_w.write(camera_info(s))
+            p.det_w.write(detections(s, i))
         time.sleep(1.0 / rate)
     # A reliable writer that leaves takes its unacknowledged samples with it: on a lossy
     # link repairs take seconds, so with KPE_PEER_ACK_WAIT=1 (tests/scripts/lossy_link.sh)

@@ -282,18 +282,22 @@ impl NodeState {
         self.gaps.iter().map(|g| g.lost).sum()
     }
 
-    fn on_info(&mut self, r: ReadResult<(CameraInfo, MessageInfo)>) {
+    /// A camera info may complete a frame whose detections came first (over DDS the two
+    /// topics arrive in either order): it goes out now, not with the next detections.
+    fn on_info(&mut self, r: ReadResult<(CameraInfo, MessageInfo)>) -> Result<(), NodeError> {
         if let Ok((_, info)) = &r {
             self.note_sequence(0, info);
         }
-        if self.accepts() {
-            match r {
-                Ok((m, _)) => self.pipeline.push_camera_info(m),
-                Err(e) => self
-                    .pipeline
-                    .note_undecodable(Input::CameraInfo, format!("{e:?}")),
-            }
+        if !self.accepts() {
+            return Ok(());
         }
+        match r {
+            Ok((m, _)) => self.pipeline.push_camera_info(m),
+            Err(e) => self
+                .pipeline
+                .note_undecodable(Input::CameraInfo, format!("{e:?}")),
+        }
+        self.emit()
     }
 
     fn on_detections(
@@ -620,7 +624,7 @@ async fn serve(
     let (shell, lc) = (live.shell, live.lc);
     loop {
         tokio::select! {
-            Some(r) = info_stream.next() => state.on_info(r),
+            Some(r) = info_stream.next() => state.on_info(r)?,
             Some(r) = det_stream.next() => state.on_detections(r)?,
             Some(r) = img_stream.next() => state.on_image(r)?,
             Some(r) = clock_stream.next() => state.on_clock(r),
