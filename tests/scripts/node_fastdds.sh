@@ -13,7 +13,8 @@ if [ "${LOSS:-0}" -gt 0 ]; then
   nft add table inet kpe_loss && nft add chain inet kpe_loss in '{ type filter hook input priority 0; }' &&
     nft add rule inet kpe_loss in iifname lo meta l4proto udp numgen random mod 100 lt "$LOSS" counter drop || exit 1
 fi
-[ -n "${SNIFF:-}" ] && { python3 "$SNIFF" "$log/sniff.txt" 60 & sleep 0.5; }
+# SNIFF=1: tests/peers/rtps_sniff.py records the RTPS traffic into the log folder.
+[ -n "${SNIFF:-}" ] && { python3 "$peers/rtps_sniff.py" "$log/sniff.txt" 60 & sleep 0.5; }
 RUST_LOG="${RUST_LOG:-off}" "$KPE" run --ros-args -p qos.input:=reliable -p camera_info_policy:=exact >"$log/node.out" 2>"$log/node.err" &
 node=$!
 timeout 120 "$PEER" "$log/frames.bin" "$log/encodings.bin" "$N" 10 30 >"$log/peer.out" 2>&1
