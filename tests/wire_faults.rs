@@ -103,3 +103,32 @@ fn a_slow_subscriber_never_holds_up_the_node_and_its_loss_is_counted() {
     assert!(read < 50, "{out}");
     assert!(replaced >= 150 - 30 - read, "{out}");
 }
+
+#[test]
+fn a_keep_all_output_refuses_frames_beyond_its_depth_and_counts_them() {
+    // qos.output_history keep_all, qos.output_depth 20: the slow subscriber's unacknowledged
+    // frames fill the writer, and from then on frames are refused at once (counted), never
+    // waited for; every frame that was published reaches the other listener.
+    let (ok, out) = in_netns(
+        "slow_subscriber.sh",
+        &[
+            (
+                "NODE_ARGS",
+                "-p qos.output_history:=keep_all -p qos.output_depth:=20",
+            ),
+            ("LISTEN", "150 150 25"),
+        ],
+    );
+    assert!(ok, "{out}");
+    let published = common::number_after(&out, "150 encoded, ");
+    let refused = common::number_after(&out, "published, ");
+    assert_eq!(published + refused, 150, "{out}");
+    assert!(refused >= 50, "{out}");
+    assert!(
+        out.contains(&format!(
+            "arrived {published} encodings, {published} distinct"
+        )),
+        "{out}"
+    );
+    assert!(out.contains("0 frames replaced unacknowledged"), "{out}");
+}

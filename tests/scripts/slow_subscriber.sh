@@ -3,16 +3,18 @@
 # a second from a reader that holds five, so it stops acknowledging) next to a listener
 # that requires every frame, once, in order, checked in f64. A Cyclone publisher sends
 # 150 frames at 30 Hz. The node must not wait for the slow one: the listener gets all 150,
-# the node publishes all 150, and what the slow one never got is counted. Env: KPE, PY.
-# Run inside netns.sh.
+# the node publishes all 150, and what the slow one never got is counted. Env: KPE, PY;
+# NODE_ARGS (more --ros-args for the node) and LISTEN (the listener's arguments, default
+# every frame checked). Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
-"$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
+# shellcheck disable=SC2086
+"$KPE" run --ros-args -p qos.input:=reliable ${NODE_ARGS:-} >"$log/node.out" 2>"$log/node.err" &
 node=$!
 timeout 60 "$PY" "$peers/dds_peer.py" slow 20 >"$log/slow.out" 2>&1 &
 slow=$!
-timeout 60 "$PY" "$peers/dds_peer.py" listen 150 150 40 --frames 150 >"$log/listen.out" 2>&1 &
+timeout 60 "$PY" "$peers/dds_peer.py" listen ${LISTEN:-150 150 40 --frames 150} >"$log/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && grep -q listening "$log/slow.out" 2>/dev/null && break; sleep 0.1; done
 sleep 2
