@@ -488,6 +488,13 @@ def listen(n_enc, n_det, timeout, frames=None):
     det_r = p.reader("rt/detections", T.Detection2DArray)
     info_r = p.reader("rt/camera/camera_info", T.CameraInfo)
     print(f"peer: Cyclone DDS {peer_version()}", flush=True)
+    if os.environ.get("KPE_PEER_WAIT_NODE") == "1":
+        # The node's writers reach this participant once its diagnostics do (with security,
+        # after the handshake and the key exchange, which take seconds under load): a
+        # volatile writer owes a reader that matched late nothing.
+        diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
+        wait_until("the node's diagnostics", lambda: valid(diag_r.take(N=10)), 60)
+        time.sleep(1.0)
     print("listening", flush=True)  # the scripts start the publishers after this line
     enc, det, info = [], [], []
     end = time.monotonic() + timeout

@@ -27,9 +27,10 @@ export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYST
 rec=$!
 "$KPE" run --ros-args -p qos.input:=reliable >"$DIR/node.out" 2>"$DIR/node.err" &
 node=$!
-CYCLONEDDS_URI="$(uri "$DIR/ks" peer_listen)" timeout 90 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
+# The listener says "listening" once the node's diagnostics reach it (secured matching).
+KPE_PEER_WAIT_NODE=1 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_listen)" timeout 150 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
 listen=$!
-for _ in $(seq 1 300); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
+for _ in $(seq 1 900); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_pub)" timeout 60 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
 prc=$?
 wait $listen
