@@ -4,33 +4,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn script(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/scripts")
-        .join(name)
-}
-
-/// Runs a test script inside the namespace: `(success, stdout + stderr)`.
-fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
-    let out = Command::new("bash")
-        .arg(script("netns.sh"))
-        .arg("bash")
-        .arg(script(name))
-        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
-        .env("PY", common::python())
-        .envs(env.iter().copied())
-        .output()
-        .expect("run the namespace script");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.success(), text)
-}
+use common::in_netns;
 
 /// The parameter table as the peer checks the node's services against it: every name, and
 /// for each start-up parameter a valid value other than the one the node runs with
@@ -305,10 +279,7 @@ fn node_serves_peers_on_cyclone_0_10_from_debian() {
         out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),
         "{out}"
     );
-    println!(
-        "{}",
-        out.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
-    );
+    println!("{}", common::peer_line(&out));
 }
 
 #[test]
@@ -347,10 +318,7 @@ fn node_serves_a_fast_dds_peer_with_ros2_type_and_topic_names() {
         out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),
         "{out}"
     );
-    println!(
-        "{}",
-        out.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
-    );
+    println!("{}", common::peer_line(&out));
 }
 
 #[test]

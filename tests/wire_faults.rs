@@ -5,31 +5,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
-    let script = |n: &str| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/scripts")
-            .join(n)
-    };
-    let out = Command::new("bash")
-        .arg(script("netns.sh"))
-        .arg("bash")
-        .arg(script(name))
-        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
-        .env("PY", common::python())
-        .envs(env.iter().copied())
-        .output()
-        .expect("run the namespace script");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.success(), text)
-}
+use common::in_netns;
 
 #[test]
 fn at_30_percent_loss_every_frame_arrives_once_and_in_order() {

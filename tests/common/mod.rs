@@ -335,6 +335,27 @@ pub fn cyclone_010_python() -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
+/// Runs `tests/scripts/NAME` inside the private network namespace (`netns.sh`) with the
+/// node's binary as `KPE`, the peers' Python as `PY`, and `env`: `(success, stdout + stderr)`.
+pub fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
+    let scripts = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/scripts");
+    let out = Command::new("bash")
+        .arg(scripts.join("netns.sh"))
+        .arg("bash")
+        .arg(scripts.join(name))
+        .env("KPE", env!("CARGO_BIN_EXE_kpe_node"))
+        .env("PY", python())
+        .envs(env.iter().copied())
+        .output()
+        .expect("run the namespace script");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
 /// The Fast DDS peer (tests/peers/fastdds_peer.cpp) built with g++ against Debian's
 /// libfastrtps-dev (Fast DDS 2.9), into target/tmp.
 pub fn fastdds_peer() -> String {
@@ -353,6 +374,11 @@ pub fn fastdds_peer() -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     bin.to_string_lossy().into_owned()
+}
+
+/// The line a peer prints to say which DDS stack and version it ran (`peer: ...`).
+pub fn peer_line(text: &str) -> &str {
+    text.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
 }
 
 /// The number right after `key` in `text`; panics (naming both) when there is none.

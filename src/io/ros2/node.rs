@@ -215,7 +215,7 @@ struct NodeState {
     active: bool,
     /// Inputs dropped while inactive.
     discarded: u64,
-    /// Input messages lost in transit, per input.
+    /// Input messages lost in transit: camera info, detections, image.
     gaps: [SequenceGaps<Gid>; 3],
 }
 
@@ -270,12 +270,19 @@ impl NodeState {
         self.active
     }
 
-    /// Counts the messages a publisher sent between this one and its previous one that
-    /// never arrived.
-    fn note_sequence(&mut self, input: usize, info: &MessageInfo) {
-        if let Some(g) = self.gaps.get_mut(input) {
+    /// Every input message first: counts what its publisher sent since its previous one
+    /// that never arrived (also while inactive), then says whether the pipeline takes it.
+    fn admits<M>(&mut self, input: Input, r: &ReadResult<(M, MessageInfo)>) -> bool {
+        let slot = match input {
+            Input::CameraInfo => Some(0),
+            Input::Detections => Some(1),
+            Input::Image => Some(2),
+            Input::Clock => None,
+        };
+        if let (Ok((_, info)), Some(g)) = (r, slot.and_then(|i| self.gaps.get_mut(i))) {
             g.note(info.publisher_gid(), info.sequence_number());
         }
+        self.accepts()
     }
 
     fn lost_in_transit(&self) -> u64 {
@@ -285,10 +292,7 @@ impl NodeState {
     /// A camera info may complete a frame whose detections came first (over DDS the two
     /// topics arrive in either order): it goes out now, not with the next detections.
     fn on_info(&mut self, r: ReadResult<(CameraInfo, MessageInfo)>) -> Result<(), NodeError> {
-        if let Ok((_, info)) = &r {
-            self.note_sequence(0, info);
-        }
-        if !self.accepts() {
+        if !self.admits(Input::CameraInfo, &r) {
             return Ok(());
         }
         match r {
@@ -304,10 +308,7 @@ impl NodeState {
         &mut self,
         r: ReadResult<(Detection2DArray, MessageInfo)>,
     ) -> Result<(), NodeError> {
-        if let Ok((_, info)) = &r {
-            self.note_sequence(1, info);
-        }
-        if !self.accepts() {
+        if !self.admits(Input::Detections, &r) {
             return Ok(());
         }
         self.last_detections = Some(Instant::now());
@@ -324,10 +325,7 @@ impl NodeState {
     }
 
     fn on_image(&mut self, r: ReadResult<(Image, MessageInfo)>) -> Result<(), NodeError> {
-        if let Ok((_, info)) = &r {
-            self.note_sequence(2, info);
-        }
-        if !self.accepts() {
+        if !self.admits(Input::Image, &r) {
             return Ok(());
         }
         match r {
