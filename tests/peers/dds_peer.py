@@ -507,8 +507,11 @@ def listen(n_enc, n_det, timeout, frames=None):
         det += valid(det_r.take(N=100))
         info += valid(info_r.take(N=100))
         time.sleep(0.01)
+    if len(enc) < n_enc or len(det) < n_det:
+        print(f"listener: timed out after {timeout:.0f} s", flush=True)
     time.sleep(0.5)  # anything more would be a duplicate or an extra
     enc += valid(enc_r.take(N=1000))
+    det += valid(det_r.take(N=1000))
     info += valid(info_r.take(N=1000))
     stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc]
     spread = f"{first_last[1] - first_last[0]:.2f}" if first_last else "n/a"

@@ -6,7 +6,10 @@ set -u
 peers="$(dirname "$0")/../peers"
 svc="kpe_test/replay_ros2/$$"
 "$KPE" synth --out "$DIR/in.mcap" --frames 30 >/dev/null || exit 1
-timeout 90 "$PY" "$peers/dds_peer.py" listen 30 30 60 >"$DIR/peer.out" &
+# The listener's clock runs from "listening" through the shared-memory consumer's start (up to
+# 30 s under load), the 8 s delay and 6 s of playback: once, at 60 s, it ended between the last
+# frame's camera info and its detections. It leaves as soon as everything has arrived.
+timeout 200 "$PY" "$peers/dds_peer.py" listen 30 30 150 >"$DIR/peer.out" &
 peer=$!
 # Publishers start once the listener's readers exist (Python starts slowly under load).
 for _ in $(seq 1 300); do grep -q listening "$DIR/peer.out" 2>/dev/null && break; sleep 0.1; done
