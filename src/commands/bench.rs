@@ -79,6 +79,13 @@ struct Report {
     sparse_fisheye_ns_per_roi: f64,
     /// `replay` of 3000 synthetic frames x 30 boxes (sparse, default options, output file).
     replay_rois_per_s: f64,
+    /// The same replay with `--compression none`: everything but the compression.
+    replay_uncompressed_rois_per_s: f64,
+    /// The replay's output before compression (bytes).
+    replay_output_bytes: u64,
+    /// The bound one core's zstd sets: ROIs per second of zstd alone compressing that output
+    /// at the default level in 1 MiB chunks, as the writer does.
+    replay_zstd_one_core_rois_per_s: f64,
     dense_bytes_per_s: f64,
     dense_plumb_bob_bytes_per_s: f64,
     memcpy_bytes_per_s: f64,
@@ -236,12 +243,20 @@ fn sparse_ns_per_roi(model: &CameraModel, boxes: &[PixelBox]) -> f64 {
     1e9 / rois_per_s
 }
 
-/// ROIs per second of a whole `replay` (read, decode, encode, write the output file) of
-/// 3000 synthetic KITTI frames x 30 boxes, in a temporary folder; best of 3.
-fn replay_rois_per_s() -> anyhow::Result<f64> {
+/// The replay figures: ROIs per second of a whole `replay` (read, decode, encode, write the
+/// output file) of 3000 synthetic KITTI frames x 30 boxes, in a temporary folder, best of 3,
+/// with default options and with `--compression none`; and the bound zstd sets.
+struct ReplayFigures {
+    rois_per_s: f64,
+    uncompressed_rois_per_s: f64,
+    output_bytes: u64,
+    zstd_one_core_rois_per_s: f64,
+}
+
+fn replay_figures() -> anyhow::Result<ReplayFigures> {
     use crate::commands::replay::{ReplayOptions, replay_log};
     use crate::config::{Parameters, RosArgs};
-    use crate::io::mcap::InputLog;
+    use crate::io::mcap::{ChunkCompression, InputLog, WriterOptions};
     use crate::synth::{SynthCamera, SynthOptions};
     let dir = std::env::temp_dir().join(format!("kpe_bench_replay_{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
@@ -256,7 +271,7 @@ fn replay_rois_per_s() -> anyhow::Result<f64> {
     super::synth::write_synth(&synth, &input)?;
     let params = Parameters::default();
     let log = InputLog::open(&input, super::replay::limit_usize(params.max_message_bytes))?;
-    let opts = ReplayOptions {
+    let mut opts = ReplayOptions {
         rate: None,
         delay: Duration::ZERO,
         passthrough: true,
@@ -270,22 +285,52 @@ fn replay_rois_per_s() -> anyhow::Result<f64> {
         clock_hz: None,
         loop_until: None,
     };
-    let mut best = 0.0f64;
+    let out = dir.join("out.mcap");
+    let best = |opts: &ReplayOptions| -> anyhow::Result<(f64, u64)> {
+        let mut best = (0.0f64, 0);
+        for _ in 0..3 {
+            let start = Instant::now();
+            let s =
+                replay_log(&log, Some(&out), &params, &RosArgs::default(), opts).map_err(|e| {
+                    match e {
+                        super::Failure::Usage(e) | super::Failure::Runtime(e) => e,
+                    }
+                })?;
+            let rate = s.counters.rois_encoded as f64 / start.elapsed().as_secs_f64();
+            best = (best.0.max(rate), s.counters.rois_encoded);
+        }
+        Ok(best)
+    };
+    let (rois_per_s, rois) = best(&opts)?;
+    opts.output = WriterOptions {
+        compression: ChunkCompression::None,
+        ..WriterOptions::default()
+    };
+    let (uncompressed_rois_per_s, _) = best(&opts)?;
+    let bytes = std::fs::read(&out)?;
+    let zstd_seconds = zstd_seconds(&bytes)?;
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(ReplayFigures {
+        rois_per_s,
+        uncompressed_rois_per_s,
+        output_bytes: bytes.len() as u64,
+        zstd_one_core_rois_per_s: rois as f64 / zstd_seconds,
+    })
+}
+
+/// Best of 3: seconds one core's zstd takes to compress `bytes` in 1 MiB pieces at the
+/// writer's default level.
+fn zstd_seconds(bytes: &[u8]) -> anyhow::Result<f64> {
+    let level = crate::io::mcap::ROSBAG2_ZSTD_LEVEL as i32;
+    let mut c = zstd::bulk::Compressor::new(level)?;
+    let mut best = f64::INFINITY;
     for _ in 0..3 {
         let start = Instant::now();
-        let s = replay_log(
-            &log,
-            Some(&dir.join("out.mcap")),
-            &params,
-            &RosArgs::default(),
-            &opts,
-        )
-        .map_err(|e| match e {
-            super::Failure::Usage(e) | super::Failure::Runtime(e) => e,
-        })?;
-        best = best.max(s.counters.rois_encoded as f64 / start.elapsed().as_secs_f64());
+        for piece in bytes.chunks(1 << 20) {
+            black_box(c.compress(piece)?);
+        }
+        best = best.min(start.elapsed().as_secs_f64());
     }
-    let _ = std::fs::remove_dir_all(&dir);
     Ok(best)
 }
 
@@ -301,11 +346,15 @@ fn measure() -> anyhow::Result<Report> {
         .collect();
     let g32 = &grids[0];
     let ([crops_bytes_per_s, bicubic, area], crops_memcpy_bytes_per_s) = crops_rate()?;
+    let replay = replay_figures()?;
     Ok(Report {
         sparse_ns_per_roi: sparse_ns_per_roi(&pin, &boxes),
         sparse_plumb_bob_ns_per_roi: sparse_ns_per_roi(&dist, &boxes),
         sparse_fisheye_ns_per_roi: sparse_ns_per_roi(&fisheye, &bench_boxes(1020, 1280.0, 1024.0)),
-        replay_rois_per_s: replay_rois_per_s()?,
+        replay_rois_per_s: replay.rois_per_s,
+        replay_uncompressed_rois_per_s: replay.uncompressed_rois_per_s,
+        replay_output_bytes: replay.output_bytes,
+        replay_zstd_one_core_rois_per_s: replay.zstd_one_core_rois_per_s,
         dense_bytes_per_s: g32.dense_bytes_per_s,
         dense_plumb_bob_bytes_per_s: g32.dense_plumb_bob_bytes_per_s,
         memcpy_bytes_per_s: g32.memcpy_bytes_per_s,
@@ -337,8 +386,11 @@ pub fn run(json: bool) -> CmdResult {
             report.sparse_fisheye_ns_per_roi
         );
         println!(
-            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s",
-            report.replay_rois_per_s
+            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s; uncompressed {:.0}; one core's zstd alone on its {:.0} MB: {:.0}",
+            report.replay_rois_per_s,
+            report.replay_uncompressed_rois_per_s,
+            report.replay_output_bytes as f64 / 1e6,
+            report.replay_zstd_one_core_rois_per_s
         );
         for g in &report.grids {
             let gb = |x: f64| x / 1e9;

@@ -2,6 +2,8 @@
 //! closed outline per ROI region and a label with its id and the centre's angles in degrees,
 //! so a log opened in Foxglove shows the boxes over the image.
 
+use std::fmt::Write as _;
+
 use super::encoded_frame::{BlockView, EncodedFrame};
 use crate::msgs::foxglove_msgs::{
     Color, ImageAnnotations, LINE_LOOP, Point2, PointsAnnotation, TextAnnotation,
@@ -35,45 +37,58 @@ fn point(u: f64, v: f64) -> Point2 {
     }
 }
 
-/// The annotations of `frame` with its blocks `b` (angles for the labels), into `out`
-/// (cleared first; its vectors are reused).
+/// The annotations of `frame` with its blocks `b` (angles for the labels), into `out`. Its
+/// vectors, and each outline's points and each label's text, are reused from the previous
+/// frame, so a frame with no more ROIs than the last allocates nothing.
 pub fn annotations_into(frame: &EncodedFrame, b: &BlockView<'_>, out: &mut ImageAnnotations) {
     out.circles.clear();
-    out.points.clear();
-    out.texts.clear();
     let stamp = frame.header.stamp;
-    for (i, r) in frame.rois().iter().enumerate() {
-        out.points.push(PointsAnnotation {
-            timestamp: stamp,
-            r#type: LINE_LOOP,
-            points: vec![
-                point(r.x_min, r.y_min),
-                point(r.x_max, r.y_min),
-                point(r.x_max, r.y_max),
-                point(r.x_min, r.y_max),
-            ],
-            outline_color: OUTLINE,
-            outline_colors: Vec::new(),
-            fill_color: Color::default(),
-            thickness: 2.0,
-        });
-        let centre = b.angles.get(i * 10..i * 10 + 2).unwrap_or(&[]);
-        let text = match centre {
-            [tx, ty] => format!(
-                "{} ({:.1}°, {:.1}°)",
-                r.id,
+    let rois = frame.rois();
+    out.points.truncate(rois.len());
+    out.texts.truncate(rois.len());
+    for (i, r) in rois.iter().enumerate() {
+        if out.points.len() == i {
+            out.points.push(PointsAnnotation {
+                timestamp: stamp,
+                r#type: LINE_LOOP,
+                points: Vec::with_capacity(4),
+                outline_color: OUTLINE,
+                outline_colors: Vec::new(),
+                fill_color: Color::default(),
+                thickness: 2.0,
+            });
+            out.texts.push(TextAnnotation {
+                timestamp: stamp,
+                position: point(0.0, 0.0),
+                text: String::new(),
+                font_size: 14.0,
+                text_color: TEXT,
+                background_color: TEXT_BACKGROUND,
+            });
+        }
+        let (Some(outline), Some(label)) = (out.points.get_mut(i), out.texts.get_mut(i)) else {
+            continue; // both were just made as long as `i`
+        };
+        outline.timestamp = stamp;
+        outline.points.clear();
+        outline.points.extend([
+            point(r.x_min, r.y_min),
+            point(r.x_max, r.y_min),
+            point(r.x_max, r.y_max),
+            point(r.x_min, r.y_max),
+        ]);
+        label.timestamp = stamp;
+        label.position = point(r.x_min, r.y_min - 4.0);
+        label.text.clear();
+        label.text.push_str(&r.id);
+        if let [tx, ty] = b.angles.get(i * 10..i * 10 + 2).unwrap_or(&[]) {
+            // Writing into a String cannot fail.
+            let _ = write!(
+                label.text,
+                " ({:.1}°, {:.1}°)",
                 f64::from(*tx).to_degrees(),
                 f64::from(*ty).to_degrees()
-            ),
-            _ => r.id.clone(),
-        };
-        out.texts.push(TextAnnotation {
-            timestamp: stamp,
-            position: point(r.x_min, r.y_min - 4.0),
-            text,
-            font_size: 14.0,
-            text_color: TEXT,
-            background_color: TEXT_BACKGROUND,
-        });
+            );
+        }
     }
 }

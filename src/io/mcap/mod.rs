@@ -8,4 +8,6 @@ mod writer;
 pub use background_writer::BackgroundWriter;
 pub use qos::{QosProfile, offered_qos_yaml};
 pub use reader::{BoundedMessages, InputError, InputLog, LogFile, ReadOutcome, RecordError};
-pub use writer::{ChunkCompression, Ros2McapWriter, WriterError, WriterOptions};
+pub use writer::{
+    ChunkCompression, ROSBAG2_ZSTD_LEVEL, Ros2McapWriter, WriterError, WriterOptions,
+};

@@ -43,7 +43,8 @@ pub enum ChunkCompression {
 /// The zstd level rosbag2 writes MCAP chunks with unless told otherwise.
 pub const ROSBAG2_ZSTD_LEVEL: u32 = 1;
 
-/// The writer's options; the default is rosbag2's: zstd at its default level (1), 768 KiB chunks.
+/// The writer's options; the default is rosbag2's compression, zstd at its default level (1),
+/// in the mcap crate's 1 MiB chunks (rosbag2's C++ writer uses 768 KiB).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct WriterOptions {
     pub compression: ChunkCompression,
