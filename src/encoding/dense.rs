@@ -141,13 +141,10 @@ impl DenseEncoder {
                 let plane = h * w;
                 for n in 0..half {
                     let xs = &mut out[x_channel(n) * plane..][..plane];
-                    let (first, rest) = xs.split_at_mut(w);
-                    for (dst, src) in first.iter_mut().zip(self.cols.iter().skip(n).step_by(half)) {
+                    for (dst, src) in xs.iter_mut().zip(self.cols.iter().skip(n).step_by(half)) {
                         *dst = *src;
                     }
-                    for row in rest.chunks_exact_mut(w) {
-                        row.copy_from_slice(first);
-                    }
+                    repeat_first_row(xs, w);
                     let ys = &mut out[y_channel(n) * plane..][..plane];
                     for (row, val) in ys
                         .chunks_exact_mut(w)
@@ -243,6 +240,19 @@ impl DenseEncoder {
     }
 }
 
+/// Fills every row of `plane` (rows of `w`) with its first row, doubling the filled part each
+/// step: a handful of large copies instead of one small `memcpy` call per row, whose call
+/// overhead was most of the time for grids of 32 columns.
+#[inline(always)]
+fn repeat_first_row(plane: &mut [f32], w: usize) {
+    let mut filled = w.min(plane.len());
+    while filled < plane.len() {
+        let n = filled.min(plane.len() - filled);
+        plane.copy_within(..n, filled);
+        filled += n;
+    }
+}
+
 /// `(sin a, cos a) -> (sin 2a, cos 2a)` over a row.
 #[inline(always)]
 fn double_angles(s: &mut [f64], c: &mut [f64]) {
@@ -306,5 +316,26 @@ fn axis_values(model: &CameraModel, p: &EncodingParams, t: f64, axis: usize, dst
     ladder(first, &mut rungs[..l]);
     for r in &rungs[..l] {
         dst.extend_from_slice(&[r.sin as f32, r.cos as f32]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::repeat_first_row;
+
+    #[test]
+    fn every_row_becomes_the_first_whatever_the_row_count() {
+        for (w, h) in [(1, 1), (3, 1), (3, 2), (4, 5), (7, 7), (2, 33), (32, 32)] {
+            let mut plane = vec![-1.0f32; w * h];
+            for (j, v) in plane[..w].iter_mut().enumerate() {
+                *v = j as f32 * 0.5;
+            }
+            repeat_first_row(&mut plane, w);
+            for (i, row) in plane.chunks_exact(w).enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    assert_eq!(*v, j as f32 * 0.5, "{w} x {h}: row {i} column {j}");
+                }
+            }
+        }
     }
 }
