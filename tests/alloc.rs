@@ -43,9 +43,20 @@ static ALLOC: Counting = Counting;
 
 #[test]
 fn warm_pipeline_allocates_nothing_per_frame() {
-    for mode in ["sparse", "dense", "both"] {
+    // The last case's dense output (3 ROIs of 64 x 64 x 16 floats, 768 KiB) is split over
+    // two cores: the hand-over to the helper must not allocate either.
+    for (mode, grid) in [
+        ("sparse", None),
+        ("dense", None),
+        ("both", None),
+        ("dense", Some("64")),
+    ] {
         let mut p = Parameters::default();
         p.set_from_str("mode", mode).expect("mode");
+        if let Some(g) = grid {
+            p.set_from_str("dense.height", g).expect("height");
+            p.set_from_str("dense.width", g).expect("width");
+        }
         let mut pipe = Pipeline::new(&p.pipeline_config());
         let mut info = common::camera_info();
         info.roi = Default::default();

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 
 use super::CmdResult;
+use crate::encoding::second_core::{SecondCore, split_rois};
 use crate::encoding::{DenseEncoder, EncodingParams, encode_sparse_batch};
 use crate::geometry::{CameraModel, LensMode, PixelBox};
 use crate::msgs::sensor_msgs::CameraInfo;
@@ -104,6 +105,12 @@ struct Report {
     crops_bicubic_vs_memcpy: f64,
     crops_area_bytes_per_s: f64,
     crops_area_vs_memcpy: f64,
+    /// Bilinear crops of the frame split over two cores, as the pipeline splits frames this
+    /// big (the memcpy baseline stays one core's).
+    crops_two_cores_bytes_per_s: f64,
+    crops_two_cores_vs_memcpy: f64,
+    /// Dense plumb_bob 32 x 32 split over two cores (memcpy: one core's).
+    dense_plumb_bob_two_cores_vs_memcpy: f64,
 }
 
 #[derive(Serialize)]
@@ -112,6 +119,8 @@ struct GridReport {
     frame_bytes: usize,
     dense_bytes_per_s: f64,
     dense_plumb_bob_bytes_per_s: f64,
+    /// The same frame split over two cores, as the pipeline splits frames this big.
+    dense_plumb_bob_two_cores_bytes_per_s: f64,
     memcpy_bytes_per_s: f64,
 }
 
@@ -119,20 +128,28 @@ const REPS: usize = 5;
 const MIN_TIME: Duration = Duration::from_millis(150);
 const ROIS_PER_FRAME: usize = 32;
 
+/// Dense throughput of frames of `boxes`; with `core`, split over two cores as the pipeline
+/// splits frames this big.
 fn dense_rate(
     model: &CameraModel,
     boxes: &[PixelBox],
     params: &EncodingParams,
     out: &mut [f32],
+    core: Option<&SecondCore>,
 ) -> f64 {
-    let mut enc = DenseEncoder::new();
+    let (mut e0, mut e1) = (DenseEncoder::new(), DenseEncoder::new());
     let per = params.dense_len();
+    let work = |enc: &mut DenseEncoder, boxes: &[PixelBox], out: &mut [f32]| {
+        boxes
+            .iter()
+            .zip(out.chunks_exact_mut(per))
+            .all(|(b, chunk)| enc.encode(model, b, params, chunk).is_ok())
+    };
     best_rate(REPS, MIN_TIME, || {
-        for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(per)) {
-            // Sizes are fixed above; an error here would be a bug in the bench itself.
-            if enc.encode(model, b, params, chunk).is_err() {
-                return 0;
-            }
+        // Sizes are fixed above; a failure here would be a bug in the bench itself.
+        match split_rois(core, boxes, out, per, (&mut e0, &mut e1), work) {
+            Ok((true, None | Some(true))) => {}
+            _ => return 0,
         }
         black_box(&mut *out);
         (out.len() * 4) as u64
@@ -149,7 +166,13 @@ fn memcpy_rate(len: usize) -> f64 {
     })
 }
 
-fn grid(pin: &CameraModel, dist: &CameraModel, boxes: &[PixelBox], g: u32) -> GridReport {
+fn grid(
+    pin: &CameraModel,
+    dist: &CameraModel,
+    boxes: &[PixelBox],
+    g: u32,
+    core: Option<&SecondCore>,
+) -> GridReport {
     let mut params = EncodingParams::default();
     params.dense.height = g;
     params.dense.width = g;
@@ -159,15 +182,18 @@ fn grid(pin: &CameraModel, dist: &CameraModel, boxes: &[PixelBox], g: u32) -> Gr
         grid: [g, g],
         frame_bytes: len * 4,
         memcpy_bytes_per_s: memcpy_rate(len),
-        dense_bytes_per_s: dense_rate(pin, boxes, &params, &mut out),
-        dense_plumb_bob_bytes_per_s: dense_rate(dist, boxes, &params, &mut out),
+        dense_bytes_per_s: dense_rate(pin, boxes, &params, &mut out, None),
+        dense_plumb_bob_bytes_per_s: dense_rate(dist, boxes, &params, &mut out, None),
+        dense_plumb_bob_two_cores_bytes_per_s: dense_rate(dist, boxes, &params, &mut out, core),
     }
 }
 
-/// Crop throughput with each filter (bilinear, bicubic, area), and memcpy over the same
-/// output size.
-fn crops_rate() -> anyhow::Result<([f64; 3], f64)> {
-    use crate::encoding::{Border, CropSource, DenseLayout, DenseShape, Interpolation};
+/// Crop throughput with each filter (bilinear, bicubic, area) and bilinear over two cores,
+/// and memcpy over the same output size.
+fn crops_rate(core: Option<&SecondCore>) -> anyhow::Result<([f64; 4], f64)> {
+    use crate::encoding::{
+        Border, CropScratch, CropSource, DenseLayout, DenseShape, Interpolation,
+    };
     use crate::msgs::sensor_msgs::Image;
     let (w, h) = (1920usize, 1080usize);
     let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
@@ -189,22 +215,25 @@ fn crops_rate() -> anyhow::Result<([f64; 3], f64)> {
     };
     let n = src.crop_len(&shape);
     let mut out = vec![0u8; n * boxes.len()];
-    let mut scratch = crate::encoding::CropScratch::default();
-    let filters = [
-        Interpolation::Bilinear,
-        Interpolation::Bicubic,
-        Interpolation::Area,
+    let (mut s0, mut s1) = (CropScratch::default(), CropScratch::default());
+    let runs = [
+        (Interpolation::Bilinear, None),
+        (Interpolation::Bicubic, None),
+        (Interpolation::Area, None),
+        (Interpolation::Bilinear, core),
     ];
-    let rates = filters.map(|filter| {
-        best_rate(REPS, MIN_TIME, || {
-            for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(n)) {
+    let rates = runs.map(|(filter, core)| {
+        let work = |scratch: &mut CropScratch, boxes: &[PixelBox], out: &mut [u8]| {
+            boxes.iter().zip(out.chunks_exact_mut(n)).all(|(b, chunk)| {
                 let border = Border::Replicate;
-                if src
-                    .crop_with(b, &shape, filter, border, chunk, &mut scratch)
-                    .is_err()
-                {
-                    return 0;
-                }
+                src.crop_with(b, &shape, filter, border, chunk, scratch)
+                    .is_ok()
+            })
+        };
+        best_rate(REPS, MIN_TIME, || {
+            match split_rois(core, &boxes, &mut out, n, (&mut s0, &mut s1), work) {
+                Ok((true, None | Some(true))) => {}
+                _ => return 0,
             }
             black_box(&mut out);
             out.len() as u64
@@ -340,12 +369,14 @@ fn measure() -> anyhow::Result<Report> {
     let fisheye = CameraModel::new(&fisheye_190_camera(), LensMode::Auto, false)?;
     let boxes = bench_boxes(1024, 1242.0, 375.0);
     let frame = &boxes[..ROIS_PER_FRAME];
+    let core = SecondCore::start();
     let grids: Vec<GridReport> = [32, 64]
         .iter()
-        .map(|g| grid(&pin, &dist, frame, *g))
+        .map(|g| grid(&pin, &dist, frame, *g, core.as_ref()))
         .collect();
     let g32 = &grids[0];
-    let ([crops_bytes_per_s, bicubic, area], crops_memcpy_bytes_per_s) = crops_rate()?;
+    let ([crops_bytes_per_s, bicubic, area, crops_two], crops_memcpy_bytes_per_s) =
+        crops_rate(core.as_ref())?;
     let replay = replay_figures()?;
     Ok(Report {
         sparse_ns_per_roi: sparse_ns_per_roi(&pin, &boxes),
@@ -370,6 +401,10 @@ fn measure() -> anyhow::Result<Report> {
         crops_bicubic_vs_memcpy: bicubic / crops_memcpy_bytes_per_s,
         crops_area_bytes_per_s: area,
         crops_area_vs_memcpy: area / crops_memcpy_bytes_per_s,
+        crops_two_cores_bytes_per_s: crops_two,
+        crops_two_cores_vs_memcpy: crops_two / crops_memcpy_bytes_per_s,
+        dense_plumb_bob_two_cores_vs_memcpy: g32.dense_plumb_bob_two_cores_bytes_per_s
+            / g32.memcpy_bytes_per_s,
         grids,
     })
 }
@@ -395,7 +430,7 @@ pub fn run(json: bool) -> CmdResult {
         for g in &report.grids {
             let gb = |x: f64| x / 1e9;
             println!(
-                "dense {}x{} ({} ROIs, {} KiB): pinhole {:6.2} GB/s ({:.2}x memcpy), plumb_bob {:6.2} GB/s ({:.2}x), memcpy {:6.2} GB/s",
+                "dense {}x{} ({} ROIs, {} KiB): pinhole {:6.2} GB/s ({:.2}x memcpy), plumb_bob {:6.2} GB/s ({:.2}x; two cores {:.2}x), memcpy {:6.2} GB/s",
                 g.grid[0],
                 g.grid[1],
                 ROIS_PER_FRAME,
@@ -404,14 +439,16 @@ pub fn run(json: bool) -> CmdResult {
                 g.dense_bytes_per_s / g.memcpy_bytes_per_s,
                 gb(g.dense_plumb_bob_bytes_per_s),
                 g.dense_plumb_bob_bytes_per_s / g.memcpy_bytes_per_s,
+                g.dense_plumb_bob_two_cores_bytes_per_s / g.memcpy_bytes_per_s,
                 gb(g.memcpy_bytes_per_s)
             );
         }
         println!(
-            "crops 32 x 224x224 rgb8 from 1920x1080: bilinear {:6.2} GB/s ({:.2}x memcpy of {:6.2} GB/s), bicubic {:.2} GB/s ({:.2}x), area {:.2} GB/s ({:.2}x)",
+            "crops 32 x 224x224 rgb8 from 1920x1080: bilinear {:6.2} GB/s ({:.2}x memcpy of {:6.2} GB/s; two cores {:.2}x), bicubic {:.2} GB/s ({:.2}x), area {:.2} GB/s ({:.2}x)",
             report.crops_bytes_per_s / 1e9,
             report.crops_vs_memcpy,
             report.crops_memcpy_bytes_per_s / 1e9,
+            report.crops_two_cores_vs_memcpy,
             report.crops_bicubic_bytes_per_s / 1e9,
             report.crops_bicubic_vs_memcpy,
             report.crops_area_bytes_per_s / 1e9,

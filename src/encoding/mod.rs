@@ -9,6 +9,7 @@ mod dense;
 mod fast_atan;
 mod params;
 mod region;
+pub mod second_core;
 pub mod simd;
 mod sinusoids;
 mod sparse;

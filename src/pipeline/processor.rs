@@ -8,9 +8,10 @@ use super::config::PipelineConfig;
 use super::counters::Counters;
 use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
 use super::problem::{Input, Problem};
+use crate::encoding::second_core::{HalfPanicked, SPLIT_MIN_BYTES, SecondCore, split_rois};
 use crate::encoding::{
-    Border, CropScratch, CropSource, DenseEncoder, EncodingParams, Outside, TensorWriter,
-    encode_sparse_batch,
+    Border, CropScratch, CropSource, DenseEncoder, EncodingParams, OutputLenError, Outside,
+    TensorWriter, encode_sparse_batch,
 };
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs;
@@ -83,6 +84,11 @@ pub struct Pipeline {
     cache: CameraModelCache,
     dense: DenseEncoder,
     crop_scratch: CropScratch,
+    /// The second core's scratch, and the core itself (`None` until a frame is big enough to
+    /// split; then `Some(None)` on a one-core machine).
+    dense_second: DenseEncoder,
+    crop_scratch_second: CropScratch,
+    second_core: Option<Option<SecondCore>>,
     /// Crops to tensors, when `crops.format` is tensor.
     tensors: Option<TensorWriter>,
     /// The regions the encodings describe, one per ROI.
@@ -110,6 +116,9 @@ impl Pipeline {
             cache: CameraModelCache::default(),
             dense: DenseEncoder::new(),
             crop_scratch: CropScratch::default(),
+            dense_second: DenseEncoder::new(),
+            crop_scratch_second: CropScratch::default(),
+            second_core: None,
             tensors: config.crop_tensor.map(TensorWriter::new),
             boxes: Vec::new(),
             crop_boxes: Vec::new(),
@@ -334,15 +343,22 @@ impl Pipeline {
         }
         let dense_len = self.frame.dense_len();
         if dense_len > 0 {
-            for (b, chunk) in self
-                .boxes
-                .iter()
-                .zip(blocks.dense.chunks_exact_mut(dense_len))
-            {
-                match self.dense.encode(model, b, &self.enc, chunk) {
-                    Ok(s) => fold += u64::from(s.points_beyond_fold),
-                    Err(e) => return Err(self.internal(e.to_string())),
+            let core = second_core(&mut self.second_core, blocks.dense.len() * 4);
+            let enc = &self.enc;
+            let work = |d: &mut DenseEncoder, boxes: &[PixelBox], out: &mut [f32]| {
+                let mut fold = 0u64;
+                for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(dense_len)) {
+                    fold += u64::from(d.encode(model, b, enc, chunk)?.points_beyond_fold);
                 }
+                Ok::<u64, OutputLenError>(fold)
+            };
+            let scratch = (&mut self.dense, &mut self.dense_second);
+            match split_rois(core, &self.boxes, blocks.dense, dense_len, scratch, work) {
+                Ok((a, b)) => match a.and_then(|a| Ok(a + b.transpose()?.unwrap_or(0))) {
+                    Ok(f) => fold += f,
+                    Err(e) => return Err(self.internal(e.to_string())),
+                },
+                Err(HalfPanicked) => return Err(self.internal("a dense half panicked".into())),
             }
         }
         self.counters.points_beyond_fold += fold;
@@ -402,12 +418,29 @@ impl Pipeline {
             Outside::Keep | Outside::Paper => Border::Constant(self.config.pad_value),
         };
         let filter = self.config.crop_filter;
-        for (b, chunk) in self.crop_boxes.iter().zip(out.chunks_exact_mut(n)) {
-            let cropped = src.crop_with(b, &shape, filter, border, chunk, &mut self.crop_scratch);
-            if let Err(e) = cropped {
-                // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
-                chunk.fill(0);
+        let core = second_core(&mut self.second_core, out.len());
+        let work = |scratch: &mut CropScratch, boxes: &[PixelBox], out: &mut [u8]| {
+            let mut failed = (0u64, None);
+            for (b, chunk) in boxes.iter().zip(out.chunks_exact_mut(n)) {
+                if let Err(e) = src.crop_with(b, &shape, filter, border, chunk, scratch) {
+                    // Cannot happen after prepare's checks; a zeroed crop is the safe answer.
+                    chunk.fill(0);
+                    failed = (failed.0 + 1, Some(e));
+                }
+            }
+            failed
+        };
+        let scratch = (&mut self.crop_scratch, &mut self.crop_scratch_second);
+        let parts = match split_rois(core, &self.crop_boxes, out, n, scratch, work) {
+            Ok((a, b)) => [Some(a), b],
+            Err(HalfPanicked) => {
                 self.counters.crops_failed += 1;
+                [None, None]
+            }
+        };
+        for (count, e) in parts.into_iter().flatten() {
+            self.counters.crops_failed += count;
+            if let Some(e) = e {
                 self.last_problem = Some(Problem::NoCrops(e));
             }
         }
@@ -560,4 +593,13 @@ pub enum EncodeError {
     },
     #[error("internal: {0}")]
     Internal(String),
+}
+
+/// The second core for a frame part of `bytes`, started the first time one is big enough to
+/// split.
+fn second_core(slot: &mut Option<Option<SecondCore>>, bytes: usize) -> Option<&SecondCore> {
+    if slot.is_none() && bytes >= 2 * SPLIT_MIN_BYTES {
+        *slot = Some(SecondCore::start());
+    }
+    slot.as_ref().and_then(Option::as_ref)
 }

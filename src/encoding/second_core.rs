@@ -1,0 +1,204 @@
+//! A second core for frames with much work: dense grids and crops of many ROIs are split in
+//! two halves, one encoded by a helper thread while the caller encodes the other.
+//!
+//! Each ROI's output depends only on its own inputs (an encoder holds scratch, never state),
+//! so the split changes nothing in the bytes, only who writes them. The helper is one thread
+//! started once and fed through a one-slot channel, so a frame allocates nothing; small frames
+//! (whose hand-over would cost more than it saves) stay on the caller's thread.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+
+/// Frames whose split part writes fewer bytes than this stay on one core (a hand-over and the
+/// helper's wake-up cost some tens of microseconds).
+pub const SPLIT_MIN_BYTES: usize = 256 * 1024;
+
+/// A closure on the caller's stack, its lifetime erased (see [`SecondCore::join`]).
+struct Task(*mut (dyn FnMut() + Send + 'static));
+
+// SAFETY: the closure is `Send`; the pointer is only dereferenced by the helper while the
+// caller waits in `join`, which keeps the closure alive and unaliased.
+unsafe impl Send for Task {}
+
+/// The helper thread: tasks in, `true` (finished) or `false` (panicked) out.
+pub struct SecondCore {
+    tasks: SyncSender<Task>,
+    done: Receiver<bool>,
+}
+
+impl std::fmt::Debug for SecondCore {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SecondCore")
+    }
+}
+
+impl SecondCore {
+    /// The helper, when this machine has a second core and a thread can be started.
+    pub fn start() -> Option<Self> {
+        let cores = std::thread::available_parallelism().map_or(1, usize::from);
+        if cores < 2 {
+            return None;
+        }
+        let (tasks, inbox) = sync_channel::<Task>(1);
+        let (finished, done) = sync_channel::<bool>(1);
+        std::thread::Builder::new()
+            .name("kpe-encode-2".into())
+            .spawn(move || {
+                while let Ok(Task(f)) = inbox.recv() {
+                    // SAFETY: `join` is blocked until this reply, so `f` is alive and ours.
+                    let ok = catch_unwind(AssertUnwindSafe(|| unsafe { (*f)() })).is_ok();
+                    if finished.send(ok).is_err() {
+                        break;
+                    }
+                }
+            })
+            .ok()?;
+        Some(Self { tasks, done })
+    }
+
+    /// Runs `a` on the helper and `b` here, and returns once both are done: false if `a`
+    /// panicked (a bug; its part of the output is then incomplete).
+    pub fn join<A: FnMut() + Send, B: FnOnce()>(&self, mut a: A, b: B) -> bool {
+        let short: *mut (dyn FnMut() + Send + '_) = &mut a;
+        // SAFETY: only the lifetime is erased; `Wait` below blocks (even if `b` panics) until
+        // the helper has finished with `a`, so `a` outlives every use of the pointer.
+        let long: *mut (dyn FnMut() + Send + 'static) = unsafe { std::mem::transmute(short) };
+        if self.tasks.send(Task(long)).is_err() {
+            // The helper is gone (it cannot be, short of a bug): do both here.
+            a();
+            b();
+            return true;
+        }
+        // Waits for the helper on every way out, a panic in `b` included.
+        struct Wait<'a>(Option<&'a Receiver<bool>>);
+        impl Drop for Wait<'_> {
+            fn drop(&mut self) {
+                if let Some(done) = self.0.take() {
+                    let _ = done.recv();
+                }
+            }
+        }
+        let mut wait = Wait(Some(&self.done));
+        b();
+        wait.0
+            .take()
+            .is_some_and(|done| done.recv().unwrap_or(false))
+    }
+}
+
+/// A half of a split frame panicked (a bug; its part of the output is incomplete).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HalfPanicked;
+
+/// Runs `work(scratch, items, out)` over a frame's ROIs (`per` outputs each): over two halves,
+/// the second on `core`, when `core` is given and the second half writes at least
+/// [`SPLIT_MIN_BYTES`]; otherwise all here. Returns each part's result (the second `None`
+/// when the frame was not split).
+pub fn split_rois<T, O, S, R>(
+    core: Option<&SecondCore>,
+    items: &[T],
+    out: &mut [O],
+    per: usize,
+    (s0, s1): (&mut S, &mut S),
+    work: impl Fn(&mut S, &[T], &mut [O]) -> R + Sync,
+) -> Result<(R, Option<R>), HalfPanicked>
+where
+    T: Sync,
+    O: Send,
+    S: Send,
+    R: Send,
+{
+    let half = items.len() / 2;
+    let second_bytes = (items.len() - half) * per * std::mem::size_of::<O>();
+    let Some(core) = core.filter(|_| second_bytes >= SPLIT_MIN_BYTES && half * per <= out.len())
+    else {
+        return Ok((work(s0, items, out), None));
+    };
+    let (i0, i1) = items.split_at(half);
+    let (o0, o1) = out.split_at_mut(half * per);
+    let (mut r0, mut r1) = (None, None);
+    let ok = core.join(
+        || r1 = Some(work(s1, i1, o1)),
+        || r0 = Some(work(s0, i0, o0)),
+    );
+    match (ok, r0, r1) {
+        (true, Some(r0), Some(r1)) => Ok((r0, Some(r1))),
+        _ => Err(HalfPanicked),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SPLIT_MIN_BYTES, SecondCore, split_rois};
+
+    #[test]
+    fn a_split_frame_writes_what_one_core_writes() {
+        let Some(core) = SecondCore::start() else {
+            return;
+        };
+        let per = 1024;
+        let items: Vec<u32> = (0..(4 * SPLIT_MIN_BYTES / per / 4) as u32).collect();
+        let work = |calls: &mut u32, items: &[u32], out: &mut [u32]| {
+            *calls += 1;
+            for (v, chunk) in items.iter().zip(out.chunks_exact_mut(per)) {
+                chunk
+                    .iter_mut()
+                    .enumerate()
+                    .for_each(|(k, o)| *o = v * 7 + k as u32);
+            }
+            items.len()
+        };
+        let (mut a, mut b) = (0, 0);
+        let mut split = vec![0u32; items.len() * per];
+        let got = split_rois(Some(&core), &items, &mut split, per, (&mut a, &mut b), work);
+        assert_eq!(
+            got,
+            Ok((items.len() / 2, Some(items.len() - items.len() / 2)))
+        );
+        assert_eq!((a, b), (1, 1), "both halves ran");
+        let mut one = vec![0u32; items.len() * per];
+        let got = split_rois(None, &items, &mut one, per, (&mut a, &mut b), work);
+        assert_eq!(got, Ok((items.len(), None)));
+        assert_eq!(split, one);
+        // A small frame stays on one core.
+        let got = split_rois(
+            Some(&core),
+            &items[..3],
+            &mut one,
+            per,
+            (&mut a, &mut b),
+            work,
+        );
+        assert_eq!(got, Ok((3, None)));
+    }
+
+    #[test]
+    fn both_halves_run_and_the_helper_serves_many_frames() {
+        let Some(core) = SecondCore::start() else {
+            return; // a one-core machine has nothing to test
+        };
+        let mut out = vec![0u32; 1000];
+        for round in 1..=50u32 {
+            let (lo, hi) = out.split_at_mut(500);
+            let ok = core.join(
+                || hi.iter_mut().for_each(|v| *v += round),
+                || lo.iter_mut().for_each(|v| *v += 2 * round),
+            );
+            assert!(ok);
+        }
+        let total: u32 = (1..=50).sum();
+        assert!(out[..500].iter().all(|v| *v == 2 * total));
+        assert!(out[500..].iter().all(|v| *v == total));
+    }
+
+    #[test]
+    fn a_panicking_half_is_reported_and_the_helper_keeps_serving() {
+        let Some(core) = SecondCore::start() else {
+            return;
+        };
+        assert!(!core.join(|| panic!("a bug in a half"), || ()));
+        let mut hit = false;
+        assert!(core.join(|| hit = true, || ()));
+        assert!(hit);
+    }
+}
