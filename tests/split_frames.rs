@@ -20,7 +20,7 @@ fn a_split_frame_has_the_bytes_of_one_encoder_per_roi() {
     info.roi = Default::default();
     let mut det = common::detections();
     // Enough ROIs that the frame (256 KiB of dense output each) is split.
-    let more: Vec<_> = det.detections.iter().cloned().collect();
+    let more = det.detections.to_vec();
     det.detections.extend(more.iter().cloned());
     det.detections.extend(more);
     info.header.stamp = det.header.stamp;
