@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use ros2_client::{NodeOptions, Publisher, QosProfile};
 
-use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
+use super::graph::{GraphError, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;
 use super::ros_output::RosOutput;
 use crate::config::{NODE_NAME, RosArgs};
@@ -26,6 +26,10 @@ pub struct Ros2ReplayCounters {
 /// The replay's node and its input publishers, one per log channel.
 pub struct Ros2Replay {
     graph: RosGraph,
+    /// The republished inputs' profile: the output's (`qos.output_history`,
+    /// `qos.output_depth`). A replay sends in bursts a live camera does not, and with a
+    /// keep-last 10 writer a reader slow to acknowledge under load lost a detection.
+    input_qos: QosProfile,
     inputs: BTreeMap<u16, Option<Publisher<RawCdr>>>,
     /// `/clock` at log time (`--clock`).
     clock: Option<Publisher<RawCdr>>,
@@ -45,9 +49,10 @@ impl Ros2Replay {
         output_qos: QosProfile,
     ) -> Result<(Self, RosOutput), GraphError> {
         let mut graph = RosGraph::new(ros, NODE_NAME, NodeOptions::new())?;
-        let output = RosOutput::new(&mut graph, output_topic, output_qos)?;
+        let output = RosOutput::new(&mut graph, output_topic, output_qos.clone())?;
         let replay = Self {
             graph,
+            input_qos: output_qos,
             inputs: BTreeMap::new(),
             clock: None,
             clock_cdr: Vec::new(),
@@ -85,13 +90,13 @@ impl Ros2Replay {
 
     /// A publisher for a log channel (`None` when it is not CDR or has no usable type).
     pub fn declare_input(&mut self, channel: &mcap::Channel<'_>) {
-        let graph = &mut self.graph;
+        let (graph, qos) = (&mut self.graph, &self.input_qos);
         self.inputs.entry(channel.id).or_insert_with(|| {
             if channel.message_encoding != "cdr" {
                 return None;
             }
             let ty = channel.schema.as_ref()?.name.clone();
-            graph.publisher(&channel.topic, &ty, RELIABLE_10).ok()
+            graph.publisher(&channel.topic, &ty, qos.clone()).ok()
         });
     }
 
