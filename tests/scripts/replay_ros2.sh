@@ -7,8 +7,8 @@ peers="$(dirname "$0")/../peers"
 svc="kpe_test/replay_ros2/$$"
 "$KPE" synth --out "$DIR/in.mcap" --frames 30 >/dev/null || exit 1
 # The listener's clock runs from "listening" through the shared-memory consumer's start (up to
-# 30 s under load), the 8 s delay and 6 s of playback: once, at 60 s, it ended between the last
-# frame's camera info and its detections. It leaves as soon as everything has arrived.
+# 30 s under load), the 8 s delay and 6 s of playback, so it allows 150 s; it leaves as soon as
+# everything has arrived.
 timeout 200 "$PY" "$peers/dds_peer.py" listen 30 30 150 >"$DIR/peer.out" &
 peer=$!
 # Publishers start once the listener's readers exist (Python starts slowly under load).
