@@ -9,12 +9,14 @@
 
 mod pixel_taps;
 mod resample;
+mod rows_first;
 
 use thiserror::Error;
 
 use pixel_taps::PixelTaps;
 pub use resample::Interpolation;
 use resample::ResampleScratch;
+use rows_first::{RowCache, rows_first_pays};
 
 use super::dense::sample;
 use super::{DenseShape, OutputLenError};
@@ -262,14 +264,40 @@ impl<'a> CropSource<'a> {
         out: &mut [u8],
         scratch: &mut CropScratch,
     ) {
+        let pad = self.pad(border);
+        let (lo, hi) = self.column_taps(b, shape, pad.is_some(), &mut scratch.taps);
+        let ch = self.format.channels();
+        let span = (hi - lo + 1) * ch;
+        if pad.is_none() {
+            let rows = scratch.rows_first.plan_rows(b, shape, self.height);
+            if rows_first_pays(shape, ch, span, rows) {
+                let taps = (&scratch.taps[..], lo);
+                self.bilinear_rows_first(shape, taps, out, &mut scratch.rows_first);
+                return;
+            }
+        }
+        self.bilinear_columns_first(b, shape, pad, (lo, hi), out, scratch);
+    }
+
+    /// The bilinear crop along y first: each crop row blends two source rows over the
+    /// columns `lo..=hi` the box spans (`scratch.taps` holds the column taps), then samples
+    /// that at the columns.
+    #[inline(always)]
+    fn bilinear_columns_first(
+        &self,
+        b: &PixelBox,
+        shape: &DenseShape,
+        pad: Option<f32>,
+        (lo, hi): (usize, usize),
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) {
         let CropScratch {
             taps,
             row,
             pixel_taps,
             ..
         } = scratch;
-        let pad = self.pad(border);
-        let (lo, hi) = self.column_taps(b, shape, pad.is_some(), taps);
         let bpp = self.format.bytes_per_pixel();
         let span = (hi - lo + 1) * self.format.channels();
         // Four spare floats: the vector blend reads four channels from any tap.
@@ -458,6 +486,7 @@ pub struct CropScratch {
     taps: Vec<Tap>,
     row: Vec<f32>,
     pixel_taps: PixelTaps,
+    rows_first: RowCache,
     resample: ResampleScratch,
 }
 
