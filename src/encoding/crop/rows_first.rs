@@ -429,6 +429,33 @@ mod tests {
     }
 
     #[test]
+    fn hostile_boxes_crop_the_same_in_both_orders() {
+        let mut rng = Lcg(5);
+        let img = image("rgb8", 3, (17, 11), false, &mut rng);
+        let src = CropSource::new(&img).expect("croppable");
+        let shape = DenseShape {
+            height: 6,
+            width: 5,
+            align_corners: false,
+            layout: DenseLayout::Chw,
+        };
+        let (big, nan) = (1e300, f64::NAN);
+        let boxes = [
+            PixelBox::from_corners(-big, -big, big, big),
+            PixelBox::from_corners(big, big, big, big),
+            PixelBox::from_corners(-big, -big, -big, -big),
+            PixelBox::from_corners(nan, nan, nan, nan),
+            PixelBox::from_corners(nan, 2.0, 5.0, nan),
+        ];
+        for b in &boxes {
+            // Every tap clamps onto a border pixel with weight zero (NaN reads pixel 0):
+            // both orders copy pixels exactly.
+            let [rows, columns] = both_orders(&src, b, &shape);
+            assert_eq!(rows, columns, "{b:?}");
+        }
+    }
+
+    #[test]
     fn the_vector_gather_gives_the_scalar_bytes() {
         let mut rng = Lcg(11);
         for ch in [3usize, 4] {
