@@ -147,7 +147,9 @@ fn dense_rate(
     };
     best_rate(REPS, MIN_TIME, || {
         // Sizes are fixed above; a failure here would be a bug in the bench itself.
-        match split_rois(core, boxes, out, per, (&mut e0, &mut e1), work) {
+        match split_rois(core, boxes, out, per, (&mut e0, &mut e1), work, |a, b| {
+            a && b
+        }) {
             Ok((true, None | Some(true))) => {}
             _ => return 0,
         }
@@ -231,7 +233,15 @@ fn crops_rate(core: Option<&SecondCore>) -> anyhow::Result<([f64; 4], f64)> {
             })
         };
         best_rate(REPS, MIN_TIME, || {
-            match split_rois(core, &boxes, &mut out, n, (&mut s0, &mut s1), work) {
+            match split_rois(
+                core,
+                &boxes,
+                &mut out,
+                n,
+                (&mut s0, &mut s1),
+                work,
+                |a, b| a && b,
+            ) {
                 Ok((true, None | Some(true))) => {}
                 _ => return 0,
             }

@@ -90,10 +90,14 @@ impl SecondCore {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HalfPanicked;
 
-/// Runs `work(scratch, items, out)` over a frame's ROIs (`per` outputs each): over two halves,
-/// the second on `core`, when `core` is given and the second half writes at least
-/// [`SPLIT_MIN_BYTES`]; otherwise all here. Returns each part's result (the second `None`
-/// when the frame was not split).
+/// Runs `work(scratch, items, out)` over a frame's ROIs (`per` outputs each): shared with
+/// `core` when it is given and the frame's second half writes at least [`SPLIT_MIN_BYTES`],
+/// otherwise all here. Shared, both threads take one ROI at a time from the frame until none
+/// is left, so a helper slowed by a busy machine costs the frame at most the ROI it is on
+/// (fixed halves made the caller wait for the whole slower half). Each thread folds its
+/// results with `fold`, starting from `work` on no ROIs, and the two folds are returned (the
+/// second `None` when the frame was not shared). Which thread encodes an ROI changes nothing
+/// in its bytes.
 pub fn split_rois<T, O, S, R>(
     core: Option<&SecondCore>,
     items: &[T],
@@ -101,6 +105,7 @@ pub fn split_rois<T, O, S, R>(
     per: usize,
     (s0, s1): (&mut S, &mut S),
     work: impl Fn(&mut S, &[T], &mut [O]) -> R + Sync,
+    fold: impl Fn(R, R) -> R + Sync,
 ) -> Result<(R, Option<R>), HalfPanicked>
 where
     T: Sync,
@@ -110,17 +115,25 @@ where
 {
     let half = items.len() / 2;
     let second_bytes = (items.len() - half) * per * std::mem::size_of::<O>();
-    let Some(core) = core.filter(|_| second_bytes >= SPLIT_MIN_BYTES && half * per <= out.len())
-    else {
+    let fits = items.len().checked_mul(per).is_some_and(|n| n <= out.len());
+    let Some(core) = core.filter(|_| second_bytes >= SPLIT_MIN_BYTES && fits && per > 0) else {
         return Ok((work(s0, items, out), None));
     };
-    let (i0, i1) = items.split_at(half);
-    let (o0, o1) = out.split_at_mut(half * per);
+    // Locked only to take the next ROI and its output, never while one is encoded.
+    let next = std::sync::Mutex::new(items.iter().zip(out.chunks_exact_mut(per)));
+    let take_all = |s: &mut S| {
+        let mut acc = work(s, &[], &mut []);
+        loop {
+            let taken = next.lock().map(|mut it| it.next());
+            let Ok(Some((item, o))) = taken else {
+                return acc;
+            };
+            let r = work(s, std::slice::from_ref(item), o);
+            acc = fold(acc, r);
+        }
+    };
     let (mut r0, mut r1) = (None, None);
-    let ok = core.join(
-        || r1 = Some(work(s1, i1, o1)),
-        || r0 = Some(work(s0, i0, o0)),
-    );
+    let ok = core.join(|| r1 = Some(take_all(s1)), || r0 = Some(take_all(s0)));
     match (ok, r0, r1) {
         (true, Some(r0), Some(r1)) => Ok((r0, Some(r1))),
         _ => Err(HalfPanicked),
@@ -131,6 +144,18 @@ where
 mod tests {
     use super::{SPLIT_MIN_BYTES, SecondCore, split_rois};
 
+    /// A frame of ROIs whose outputs are four bytes' worth each, numbered.
+    fn numbered(calls: &mut u32, items: &[u32], out: &mut [u32], per: usize) -> usize {
+        *calls += 1;
+        for (v, chunk) in items.iter().zip(out.chunks_exact_mut(per)) {
+            chunk
+                .iter_mut()
+                .enumerate()
+                .for_each(|(k, o)| *o = v * 7 + k as u32);
+        }
+        items.len()
+    }
+
     #[test]
     fn a_split_frame_writes_what_one_core_writes() {
         let Some(core) = SecondCore::start() else {
@@ -138,26 +163,26 @@ mod tests {
         };
         let per = 1024;
         let items: Vec<u32> = (0..(4 * SPLIT_MIN_BYTES / per / 4) as u32).collect();
-        let work = |calls: &mut u32, items: &[u32], out: &mut [u32]| {
-            *calls += 1;
-            for (v, chunk) in items.iter().zip(out.chunks_exact_mut(per)) {
-                chunk
-                    .iter_mut()
-                    .enumerate()
-                    .for_each(|(k, o)| *o = v * 7 + k as u32);
-            }
-            items.len()
-        };
+        let work =
+            |calls: &mut u32, items: &[u32], out: &mut [u32]| numbered(calls, items, out, per);
+        let sum = |a: usize, b: usize| a + b;
         let (mut a, mut b) = (0, 0);
         let mut split = vec![0u32; items.len() * per];
-        let got = split_rois(Some(&core), &items, &mut split, per, (&mut a, &mut b), work);
-        assert_eq!(
-            got,
-            Ok((items.len() / 2, Some(items.len() - items.len() / 2)))
+        let got = split_rois(
+            Some(&core),
+            &items,
+            &mut split,
+            per,
+            (&mut a, &mut b),
+            work,
+            sum,
         );
-        assert_eq!((a, b), (1, 1), "both halves ran");
+        let Ok((here, Some(there))) = got else {
+            panic!("not split: {got:?}");
+        };
+        assert_eq!(here + there, items.len(), "every ROI once");
         let mut one = vec![0u32; items.len() * per];
-        let got = split_rois(None, &items, &mut one, per, (&mut a, &mut b), work);
+        let got = split_rois(None, &items, &mut one, per, (&mut a, &mut b), work, sum);
         assert_eq!(got, Ok((items.len(), None)));
         assert_eq!(split, one);
         // A small frame stays on one core.
@@ -168,8 +193,53 @@ mod tests {
             per,
             (&mut a, &mut b),
             work,
+            sum,
         );
         assert_eq!(got, Ok((3, None)));
+    }
+
+    #[test]
+    fn a_slow_helper_leaves_the_rest_of_the_frame_to_the_caller() {
+        let Some(core) = SecondCore::start() else {
+            return;
+        };
+        let per = 1024;
+        let items: Vec<u32> = (0..(4 * SPLIT_MIN_BYTES / per / 4) as u32).collect();
+        // The helper takes 200 ms an ROI (a descheduled core), the caller no time at all.
+        let work = |calls: &mut u32, items: &[u32], out: &mut [u32]| {
+            if std::thread::current().name() == Some("kpe-encode-2") && !items.is_empty() {
+                std::thread::sleep(std::time::Duration::from_millis(200));
+            }
+            numbered(calls, items, out, per)
+        };
+        let (mut a, mut b) = (0, 0);
+        let mut split = vec![0u32; items.len() * per];
+        let got = split_rois(
+            Some(&core),
+            &items,
+            &mut split,
+            per,
+            (&mut a, &mut b),
+            work,
+            |a, b| a + b,
+        );
+        let Ok((here, Some(there))) = got else {
+            panic!("not split: {got:?}");
+        };
+        // With fixed halves the helper would have had 64 ROIs (12.8 s).
+        assert!(there <= 2, "the helper encoded {there} of {}", items.len());
+        assert_eq!(here + there, items.len());
+        let mut one = vec![0u32; items.len() * per];
+        let _ = split_rois(
+            None,
+            &items,
+            &mut one,
+            per,
+            (&mut a, &mut b),
+            work,
+            |a, b| a + b,
+        );
+        assert_eq!(split, one);
     }
 
     #[test]

@@ -353,7 +353,16 @@ impl Pipeline {
                 Ok::<u64, OutputLenError>(fold)
             };
             let scratch = (&mut self.dense, &mut self.dense_second);
-            match split_rois(core, &self.boxes, blocks.dense, dense_len, scratch, work) {
+            let sum = |a: Result<u64, _>, b: Result<u64, _>| Ok(a? + b?);
+            match split_rois(
+                core,
+                &self.boxes,
+                blocks.dense,
+                dense_len,
+                scratch,
+                work,
+                sum,
+            ) {
                 Ok((a, b)) => match a.and_then(|a| Ok(a + b.transpose()?.unwrap_or(0))) {
                     Ok(f) => fold += f,
                     Err(e) => return Err(self.internal(e.to_string())),
@@ -431,7 +440,8 @@ impl Pipeline {
             failed
         };
         let scratch = (&mut self.crop_scratch, &mut self.crop_scratch_second);
-        let parts = match split_rois(core, &self.crop_boxes, out, n, scratch, work) {
+        let sum = |a: (u64, Option<_>), b: (u64, Option<_>)| (a.0 + b.0, b.1.or(a.1));
+        let parts = match split_rois(core, &self.crop_boxes, out, n, scratch, work, sum) {
             Ok((a, b)) => [Some(a), b],
             Err(HalfPanicked) => {
                 self.counters.crops_failed += 1;
