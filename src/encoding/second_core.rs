@@ -1,13 +1,13 @@
-//! A second core for frames with much work: dense grids and crops of many ROIs are split in
-//! two halves, one encoded by a helper thread while the caller encodes the other.
+//! A second core for frames with much work: dense grids and crops of many ROIs are shared by
+//! a helper thread and the caller, each taking the next ROI until none is left.
 //!
 //! Each ROI's output depends only on its own inputs (an encoder holds scratch, never state),
 //! so the split changes nothing in the bytes, only who writes them. The helper is one thread
-//! started once and fed through a one-slot channel, so a frame allocates nothing; small frames
-//! (whose hand-over would cost more than it saves) stay on the caller's thread.
+//! started once and handed each frame through a one-task slot, so a frame allocates nothing;
+//! small frames (whose hand-over would cost more than it saves) stay on the caller's thread.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// Frames whose split part writes fewer bytes than this stay on one core (a hand-over and the
 /// helper's wake-up cost some tens of microseconds).
@@ -20,15 +20,57 @@ struct Task(*mut (dyn FnMut() + Send + 'static));
 // caller waits in `join`, which keeps the closure alive and unaliased.
 unsafe impl Send for Task {}
 
-/// The helper thread: tasks in, `true` (finished) or `false` (panicked) out.
+/// What the caller and the helper hand each other, under one lock. A mutex and a condition
+/// variable, not channels: std's channels allocate the first time a thread blocks on one,
+/// which could fall in any frame, and frames allocate nothing.
+#[derive(Default)]
+struct Slot {
+    task: Option<Task>,
+    /// The last task's outcome: `true` finished, `false` panicked.
+    done: Option<bool>,
+    closed: bool,
+}
+
+#[derive(Default)]
+struct Shared {
+    slot: Mutex<Slot>,
+    changed: Condvar,
+}
+
+impl Shared {
+    /// The slot, whether or not a thread panicked while holding it (none runs a task under
+    /// the lock, so the slot is always consistent).
+    fn lock(&self) -> MutexGuard<'_, Slot> {
+        self.slot.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Waits until `ready` holds for the slot.
+    fn wait_for(&self, ready: impl Fn(&Slot) -> bool) -> MutexGuard<'_, Slot> {
+        let mut slot = self.lock();
+        while !ready(&slot) {
+            slot = self.changed.wait(slot).unwrap_or_else(|e| e.into_inner());
+        }
+        slot
+    }
+}
+
+/// The helper thread: a task in, its outcome out.
 pub struct SecondCore {
-    tasks: SyncSender<Task>,
-    done: Receiver<bool>,
+    shared: Arc<Shared>,
+    /// Not `Sync`: the slot holds one task, so two threads must not `join` at once.
+    _one_caller: std::marker::PhantomData<std::cell::Cell<()>>,
 }
 
 impl std::fmt::Debug for SecondCore {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("SecondCore")
+    }
+}
+
+impl Drop for SecondCore {
+    fn drop(&mut self) {
+        self.shared.lock().closed = true;
+        self.shared.changed.notify_all();
     }
 }
 
@@ -39,21 +81,16 @@ impl SecondCore {
         if cores < 2 {
             return None;
         }
-        let (tasks, inbox) = sync_channel::<Task>(1);
-        let (finished, done) = sync_channel::<bool>(1);
+        let shared = Arc::new(Shared::default());
+        let theirs = Arc::clone(&shared);
         std::thread::Builder::new()
             .name("kpe-encode-2".into())
-            .spawn(move || {
-                while let Ok(Task(f)) = inbox.recv() {
-                    // SAFETY: `join` is blocked until this reply, so `f` is alive and ours.
-                    let ok = catch_unwind(AssertUnwindSafe(|| unsafe { (*f)() })).is_ok();
-                    if finished.send(ok).is_err() {
-                        break;
-                    }
-                }
-            })
+            .spawn(move || serve(&theirs))
             .ok()?;
-        Some(Self { tasks, done })
+        Some(Self {
+            shared,
+            _one_caller: std::marker::PhantomData,
+        })
     }
 
     /// Runs `a` on the helper and `b` here, and returns once both are done: false if `a`
@@ -63,26 +100,51 @@ impl SecondCore {
         // SAFETY: only the lifetime is erased; `Wait` below blocks (even if `b` panics) until
         // the helper has finished with `a`, so `a` outlives every use of the pointer.
         let long: *mut (dyn FnMut() + Send + 'static) = unsafe { std::mem::transmute(short) };
-        if self.tasks.send(Task(long)).is_err() {
-            // The helper is gone (it cannot be, short of a bug): do both here.
-            a();
-            b();
-            return true;
+        {
+            let mut slot = self.shared.lock();
+            slot.done = None;
+            slot.task = Some(Task(long));
         }
+        self.shared.changed.notify_all();
         // Waits for the helper on every way out, a panic in `b` included.
-        struct Wait<'a>(Option<&'a Receiver<bool>>);
-        impl Drop for Wait<'_> {
-            fn drop(&mut self) {
-                if let Some(done) = self.0.take() {
-                    let _ = done.recv();
-                }
+        struct Wait<'a>(Option<&'a Shared>);
+        impl Wait<'_> {
+            fn outcome(&mut self) -> bool {
+                let Some(shared) = self.0.take() else {
+                    return false;
+                };
+                shared
+                    .wait_for(|s| s.done.is_some())
+                    .done
+                    .take()
+                    .unwrap_or(false)
             }
         }
-        let mut wait = Wait(Some(&self.done));
+        impl Drop for Wait<'_> {
+            fn drop(&mut self) {
+                self.outcome();
+            }
+        }
+        let mut wait = Wait(Some(&self.shared));
         b();
-        wait.0
-            .take()
-            .is_some_and(|done| done.recv().unwrap_or(false))
+        wait.outcome()
+    }
+}
+
+/// The helper's loop: each task run to its end (a panic caught and reported), until closed.
+fn serve(shared: &Shared) {
+    loop {
+        let task = {
+            let mut slot = shared.wait_for(|s| s.task.is_some() || s.closed);
+            match slot.task.take() {
+                Some(t) => t,
+                None => return, // closed
+            }
+        };
+        // SAFETY: `join` waits until `done` is set below, so the closure is alive and ours.
+        let ok = catch_unwind(AssertUnwindSafe(|| unsafe { (*task.0)() })).is_ok();
+        shared.lock().done = Some(ok);
+        shared.changed.notify_all();
     }
 }
 
