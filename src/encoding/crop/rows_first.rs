@@ -92,7 +92,8 @@ impl RowCache {
             let y = sample(b.y_min, b.y_max, shape.height, i, shape.align_corners);
             Tap::new(y, hm)
         }));
-        // Taps never move up as the crop row moves down: count each new row once.
+        // Taps never move up as the crop row moves down: count each new row once. (A box
+        // with y_min > y_max would be miscounted, which only sways the order chosen.)
         let mut last = None;
         let mut rows = 0;
         for t in &self.y_taps {
