@@ -531,6 +531,11 @@ def listen(n_enc, n_det, timeout, frames=None):
     # has no fold rule.
     print(f"received {len(enc)} encodings, {len(det)} detections, {len(info)} camera infos; "
           f"{checked} of {rois} ROIs checked against f64", flush=True)
+    if len(det) < n_det:
+        # Which were lost tells a late match (the first ones) from a lost sample (any other).
+        got = sorted((m.header.stamp.sec, m.header.stamp.nanosec) for m in det)
+        print(f"detections received: first stamp {got[:1]}, last {got[-1:]}, "
+              f"{len(got)} of {n_det}", flush=True)
 
 
 def diag(key, secs):

@@ -7,8 +7,8 @@ peers="$(dirname "$0")/../peers"
 svc="kpe_test/replay_ros2/$$"
 "$KPE" synth --out "$DIR/in.mcap" --frames 30 >/dev/null || exit 1
 # The listener's clock runs from "listening" through the shared-memory consumer's start (up to
-# 30 s under load), the 8 s delay and 6 s of playback, so it allows 150 s; it leaves as soon as
-# everything has arrived.
+# 30 s under load), the 20 s delay and 6 s of playback, so it allows 150 s; it leaves as soon
+# as everything has arrived.
 timeout 200 "$PY" "$peers/dds_peer.py" listen 30 30 150 >"$DIR/peer.out" &
 peer=$!
 # Publishers start once the listener's readers exist (Python starts slowly under load).
@@ -17,10 +17,12 @@ timeout 120 "$PY" "$peers/check_shm.py" "$DIR/in.mcap" "$svc" 4 2 2 30 >"$DIR/sh
 shm=$!
 # The shared-memory subscriber says "ready" once it holds the service.
 for _ in $(seq 1 300); do grep -q ready "$DIR/shm.out" 2>/dev/null && break; sleep 0.1; done
-# --delay 8: with 2 s, the first camera info missed the listener in about half the runs, and
+# --delay 20: with 2 s, the first camera info missed the listener in about half the runs, and
 # once with 4 s while the other test binaries loaded both cores (discovery between the
-# replay's new participant and Cyclone took longer; see issue 18).
-"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 8 \
+# replay's new participant and Cyclone took longer; see issue 18); with 8 s one clean-clone
+# CI run of 2026-12-16 lost one detection of 30 (volatile writers owe a reader that matched
+# late nothing). The listener now says which detections it got.
+"$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish both --publish-inputs --rate 5 --delay 20 \
   --ros-args -p iceoryx2.service:="$svc" -p iceoryx2.buffer_size:=64 \
   -p mode:=both -p dense.height:=2 -p dense.width:=2
 rrc=$?
