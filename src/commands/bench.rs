@@ -150,7 +150,7 @@ fn dense_rate(
         match split_rois(core, boxes, out, per, (&mut e0, &mut e1), work, |a, b| {
             a && b
         }) {
-            Ok((true, None | Some(true))) => {}
+            Ok(true) => {}
             _ => return 0,
         }
         black_box(&mut *out);
@@ -242,7 +242,7 @@ fn crops_rate(core: Option<&SecondCore>) -> anyhow::Result<([f64; 4], f64)> {
                 work,
                 |a, b| a && b,
             ) {
-                Ok((true, None | Some(true))) => {}
+                Ok(true) => {}
                 _ => return 0,
             }
             black_box(&mut out);

@@ -157,9 +157,8 @@ pub struct HalfPanicked;
 /// otherwise all here. Shared, both threads take one ROI at a time from the frame until none
 /// is left, so a helper slowed by a busy machine costs the frame at most the ROI it is on
 /// (fixed halves made the caller wait for the whole slower half). Each thread folds its
-/// results with `fold`, starting from `work` on no ROIs, and the two folds are returned (the
-/// second `None` when the frame was not shared). Which thread encodes an ROI changes nothing
-/// in its bytes.
+/// results with `fold`, starting from `work` on no ROIs, and the two are folded into the one
+/// returned. Which thread encodes an ROI changes nothing in its bytes.
 pub fn split_rois<T, O, S, R>(
     core: Option<&SecondCore>,
     items: &[T],
@@ -168,7 +167,7 @@ pub fn split_rois<T, O, S, R>(
     (s0, s1): (&mut S, &mut S),
     work: impl Fn(&mut S, &[T], &mut [O]) -> R + Sync,
     fold: impl Fn(R, R) -> R + Sync,
-) -> Result<(R, Option<R>), HalfPanicked>
+) -> Result<R, HalfPanicked>
 where
     T: Sync,
     O: Send,
@@ -179,7 +178,7 @@ where
     let second_bytes = (items.len() - half) * per * std::mem::size_of::<O>();
     let fits = items.len().checked_mul(per).is_some_and(|n| n <= out.len());
     let Some(core) = core.filter(|_| second_bytes >= SPLIT_MIN_BYTES && fits && per > 0) else {
-        return Ok((work(s0, items, out), None));
+        return Ok(work(s0, items, out));
     };
     // Locked only to take the next ROI and its output, never while one is encoded.
     let next = std::sync::Mutex::new(items.iter().zip(out.chunks_exact_mut(per)));
@@ -197,7 +196,7 @@ where
     let (mut r0, mut r1) = (None, None);
     let ok = core.join(|| r1 = Some(take_all(s1)), || r0 = Some(take_all(s0)));
     match (ok, r0, r1) {
-        (true, Some(r0), Some(r1)) => Ok((r0, Some(r1))),
+        (true, Some(r0), Some(r1)) => Ok(fold(r0, r1)),
         _ => Err(HalfPanicked),
     }
 }
@@ -206,16 +205,63 @@ where
 mod tests {
     use super::{SPLIT_MIN_BYTES, SecondCore, split_rois};
 
-    /// A frame of ROIs whose outputs are four bytes' worth each, numbered.
-    fn numbered(calls: &mut u32, items: &[u32], out: &mut [u32], per: usize) -> usize {
-        *calls += 1;
-        for (v, chunk) in items.iter().zip(out.chunks_exact_mut(per)) {
-            chunk
-                .iter_mut()
-                .enumerate()
-                .for_each(|(k, o)| *o = v * 7 + k as u32);
+    /// What one thread did: the ROIs it encoded and how often `work` ran (the fold's
+    /// starting call included, so a helper that ran at all has `calls >= 1`).
+    #[derive(Debug, Default, Clone, Copy)]
+    struct Tally {
+        rois: usize,
+        calls: usize,
+    }
+
+    const PER: usize = 1024;
+
+    /// A frame big enough to share: `4 * SPLIT_MIN_BYTES` of u32 outputs.
+    fn frame() -> Vec<u32> {
+        (0..(4 * SPLIT_MIN_BYTES / PER / 4) as u32).collect()
+    }
+
+    /// Numbers each ROI's outputs and tallies the call (the helper first sleeping `helper_ms`
+    /// per ROI).
+    fn numbered(helper_ms: u64) -> impl Fn(&mut Tally, &[u32], &mut [u32]) -> usize + Sync {
+        move |t: &mut Tally, items: &[u32], out: &mut [u32]| {
+            if helper_ms > 0
+                && !items.is_empty()
+                && std::thread::current().name() == Some("kpe-encode-2")
+            {
+                std::thread::sleep(std::time::Duration::from_millis(helper_ms));
+            }
+            t.calls += 1;
+            t.rois += items.len();
+            for (v, chunk) in items.iter().zip(out.chunks_exact_mut(PER)) {
+                chunk
+                    .iter_mut()
+                    .enumerate()
+                    .for_each(|(k, o)| *o = v * 7 + k as u32);
+            }
+            items.len()
         }
-        items.len()
+    }
+
+    /// `items` encoded through `split_rois` with `core`: the output, the folded count and
+    /// each thread's tally.
+    fn run(
+        core: Option<&SecondCore>,
+        items: &[u32],
+        helper_ms: u64,
+    ) -> (Vec<u32>, usize, [Tally; 2]) {
+        let (mut a, mut b) = (Tally::default(), Tally::default());
+        let mut out = vec![0u32; items.len() * PER];
+        let work = numbered(helper_ms);
+        let got = split_rois(
+            core,
+            items,
+            &mut out,
+            PER,
+            (&mut a, &mut b),
+            work,
+            |x, y| x + y,
+        );
+        (out, got.expect("no half panicked"), [a, b])
     }
 
     #[test]
@@ -223,41 +269,20 @@ mod tests {
         let Some(core) = SecondCore::start() else {
             return;
         };
-        let per = 1024;
-        let items: Vec<u32> = (0..(4 * SPLIT_MIN_BYTES / per / 4) as u32).collect();
-        let work =
-            |calls: &mut u32, items: &[u32], out: &mut [u32]| numbered(calls, items, out, per);
-        let sum = |a: usize, b: usize| a + b;
-        let (mut a, mut b) = (0, 0);
-        let mut split = vec![0u32; items.len() * per];
-        let got = split_rois(
-            Some(&core),
-            &items,
-            &mut split,
-            per,
-            (&mut a, &mut b),
-            work,
-            sum,
+        let items = frame();
+        let (split, count, [here, there]) = run(Some(&core), &items, 0);
+        assert!(there.calls >= 1, "the helper ran");
+        assert_eq!(
+            (count, here.rois + there.rois),
+            (items.len(), items.len()),
+            "every ROI once"
         );
-        let Ok((here, Some(there))) = got else {
-            panic!("not split: {got:?}");
-        };
-        assert_eq!(here + there, items.len(), "every ROI once");
-        let mut one = vec![0u32; items.len() * per];
-        let got = split_rois(None, &items, &mut one, per, (&mut a, &mut b), work, sum);
-        assert_eq!(got, Ok((items.len(), None)));
+        let (one, count, [_, idle]) = run(None, &items, 0);
+        assert_eq!((count, idle.calls), (items.len(), 0));
         assert_eq!(split, one);
         // A small frame stays on one core.
-        let got = split_rois(
-            Some(&core),
-            &items[..3],
-            &mut one,
-            per,
-            (&mut a, &mut b),
-            work,
-            sum,
-        );
-        assert_eq!(got, Ok((3, None)));
+        let (_, count, [_, idle]) = run(Some(&core), &items[..3], 0);
+        assert_eq!((count, idle.calls), (3, 0));
     }
 
     #[test]
@@ -265,42 +290,19 @@ mod tests {
         let Some(core) = SecondCore::start() else {
             return;
         };
-        let per = 1024;
-        let items: Vec<u32> = (0..(4 * SPLIT_MIN_BYTES / per / 4) as u32).collect();
+        let items = frame();
         // The helper takes 200 ms an ROI (a descheduled core), the caller no time at all.
-        let work = |calls: &mut u32, items: &[u32], out: &mut [u32]| {
-            if std::thread::current().name() == Some("kpe-encode-2") && !items.is_empty() {
-                std::thread::sleep(std::time::Duration::from_millis(200));
-            }
-            numbered(calls, items, out, per)
-        };
-        let (mut a, mut b) = (0, 0);
-        let mut split = vec![0u32; items.len() * per];
-        let got = split_rois(
-            Some(&core),
-            &items,
-            &mut split,
-            per,
-            (&mut a, &mut b),
-            work,
-            |a, b| a + b,
-        );
-        let Ok((here, Some(there))) = got else {
-            panic!("not split: {got:?}");
-        };
+        let (split, count, [here, there]) = run(Some(&core), &items, 200);
+        assert!(there.calls >= 1, "the helper ran");
         // With fixed halves the helper would have had 64 ROIs (12.8 s).
-        assert!(there <= 2, "the helper encoded {there} of {}", items.len());
-        assert_eq!(here + there, items.len());
-        let mut one = vec![0u32; items.len() * per];
-        let _ = split_rois(
-            None,
-            &items,
-            &mut one,
-            per,
-            (&mut a, &mut b),
-            work,
-            |a, b| a + b,
+        assert!(
+            there.rois <= 2,
+            "the helper encoded {} of {}",
+            there.rois,
+            items.len()
         );
+        assert_eq!((count, here.rois + there.rois), (items.len(), items.len()));
+        let (one, _, _) = run(None, &items, 0);
         assert_eq!(split, one);
     }
 

@@ -363,10 +363,8 @@ impl Pipeline {
                 work,
                 sum,
             ) {
-                Ok((a, b)) => match a.and_then(|a| Ok(a + b.transpose()?.unwrap_or(0))) {
-                    Ok(f) => fold += f,
-                    Err(e) => return Err(self.internal(e.to_string())),
-                },
+                Ok(Ok(f)) => fold += f,
+                Ok(Err(e)) => return Err(self.internal(e.to_string())),
                 Err(HalfPanicked) => return Err(self.internal("a dense half panicked".into())),
             }
         }
@@ -441,18 +439,14 @@ impl Pipeline {
         };
         let scratch = (&mut self.crop_scratch, &mut self.crop_scratch_second);
         let sum = |a: (u64, Option<_>), b: (u64, Option<_>)| (a.0 + b.0, b.1.or(a.1));
-        let parts = match split_rois(core, &self.crop_boxes, out, n, scratch, work, sum) {
-            Ok((a, b)) => [Some(a), b],
-            Err(HalfPanicked) => {
-                self.counters.crops_failed += 1;
-                [None, None]
+        match split_rois(core, &self.crop_boxes, out, n, scratch, work, sum) {
+            Ok((count, e)) => {
+                self.counters.crops_failed += count;
+                if let Some(e) = e {
+                    self.last_problem = Some(Problem::NoCrops(e));
+                }
             }
-        };
-        for (count, e) in parts.into_iter().flatten() {
-            self.counters.crops_failed += count;
-            if let Some(e) = e {
-                self.last_problem = Some(Problem::NoCrops(e));
-            }
+            Err(HalfPanicked) => self.counters.crops_failed += 1,
         }
     }
 
