@@ -105,13 +105,52 @@ def peer_version():
     return v
 
 
+class MatchCount(Listener):
+    """Counts the remotes an endpoint has matched, from the matched-status callbacks.
+    Cyclone 0.10's Python binding has no get_matched_* query; its listeners do report
+    matches (for a secured peer: once the handshake has finished)."""
+
+    def __init__(self):
+        super().__init__()
+        self.n = 0
+
+    def on_publication_matched(self, writer, status):
+        self.n = status.current_count
+
+    def on_subscription_matched(self, reader, status):
+        self.n = status.current_count
+
+
+COUNTS = {}
+
+
+def writer(dp, topic, typ, qos):
+    if hasattr(DataWriter, "get_matched_subscriptions"):
+        return DataWriter(dp, Topic(dp, topic, typ), qos=qos)
+    count = MatchCount()
+    w = DataWriter(dp, Topic(dp, topic, typ), qos=qos, listener=count)
+    COUNTS[id(w)] = count
+    return w
+
+
+def reader(dp, topic, typ, qos):
+    if hasattr(DataReader, "get_matched_publications"):
+        return DataReader(dp, Topic(dp, topic, typ), qos=qos)
+    count = MatchCount()
+    r = DataReader(dp, Topic(dp, topic, typ), qos=qos, listener=count)
+    COUNTS[id(r)] = count
+    return r
+
+
 def has_match(entity, what):
-    """Whether `entity` matched a remote (`what`: "subscriptions" or "publications").
-    Cyclone 0.10's Python binding has no such query: there, the first call waits 5 s, the
-    time discovery and a secure handshake take on loopback, and reports a match."""
+    """The remotes `entity` matched (`what`: "subscriptions" or "publications"), as a list
+    (the query) or a count (MatchCount, for entities made by writer() or reader()). Other
+    entities on Cyclone 0.10: the first call waits 5 s and reports a match."""
     query = getattr(entity, f"get_matched_{what}", None)
     if query is not None:
         return query()
+    if id(entity) in COUNTS:
+        return COUNTS[id(entity)].n
     if id(entity) not in WAITED:
         time.sleep(5)
         WAITED.add(id(entity))
@@ -124,11 +163,11 @@ WAITED = set()
 class Peer:
     def __init__(self):
         self.dp = DomainParticipant()
-        self.info_w = DataWriter(self.dp, Topic(self.dp, "rt/camera/camera_info", T.CameraInfo), qos=RELIABLE)
-        self.det_w = DataWriter(self.dp, Topic(self.dp, "rt/detections", T.Detection2DArray), qos=RELIABLE)
+        self.info_w = writer(self.dp, "rt/camera/camera_info", T.CameraInfo, RELIABLE)
+        self.det_w = writer(self.dp, "rt/detections", T.Detection2DArray, RELIABLE)
 
     def reader(self, topic, typ, qos=KEEP_ALL):
-        return DataReader(self.dp, Topic(self.dp, topic, typ), qos=qos)
+        return reader(self.dp, topic, typ, qos)
 
     def wait_matched(self, *readers):
         # KPE_PEER_READERS: how many subscriptions each input writer must have matched. A
@@ -139,7 +178,7 @@ class Peer:
 
         def enough(w):
             m = has_match(w, "subscriptions")
-            return len(m) >= k if isinstance(m, list) else m
+            return len(m) >= k if isinstance(m, list) else m is True or m >= k
         wait_until("kpe_node's subscriptions", lambda: enough(self.info_w) and enough(self.det_w), 120)
         for r in readers:
             wait_until("kpe_node's publishers", lambda r=r: has_match(r, "publications"))

@@ -10,7 +10,8 @@ node=$!
 timeout 90 "$PY10" "$peers/dds_peer.py" listen 30 30 60 --frames 30 >"$log/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
-timeout 60 "$PY10" "$peers/dds_peer.py" publish 30 10 >"$log/pub.out" 2>&1
+# Once the node's and the listener's readers have matched.
+KPE_PEER_READERS=2 timeout 60 "$PY10" "$peers/dds_peer.py" publish 30 10 >"$log/pub.out" 2>&1
 prc=$?
 wait $listen
 lrc=$?

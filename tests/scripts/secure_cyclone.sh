@@ -31,7 +31,9 @@ node=$!
 KPE_PEER_WAIT_NODE=1 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_listen)" timeout 150 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 900); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
-CYCLONEDDS_URI="$(uri "$DIR/ks" peer_pub)" timeout 60 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
+# The publisher starts once the node, the recorder and the listener have matched its writers
+# (with security, that is after each handshake; it once took longer than 5 s under load).
+KPE_PEER_READERS=3 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_pub)" timeout 90 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
 prc=$?
 wait $listen
 lrc=$?
