@@ -78,11 +78,12 @@ def stamp_of(i):
     return T.Time(sec=t // 10**9, nanosec=t % 10**9)
 
 
-def wait_until(what, cond, timeout=30.0):
+def wait_until(what, cond, timeout=30.0, state=None):
+    """Polls `cond` until it holds; after `timeout` s exits, saying `state()` if given."""
     end = time.monotonic() + timeout
     while not cond():
         if time.monotonic() > end:
-            sys.exit(f"timed out waiting for {what}")
+            sys.exit(f"timed out waiting for {what}" + (f" ({state()})" if state else ""))
         time.sleep(0.02)
 
 
@@ -179,7 +180,16 @@ class Peer:
         def enough(w):
             m = has_match(w, "subscriptions")
             return len(m) >= k if isinstance(m, list) else m is True or m >= k
-        wait_until("kpe_node's subscriptions", lambda: enough(self.info_w) and enough(self.det_w), 120)
+        def matched():
+            # Which subscriptions did match, for the message when too few did.
+            def of(w):
+                m = has_match(w, "subscriptions")
+                if not isinstance(m, list):
+                    return m
+                data = getattr(w, "get_matched_subscription_data", lambda h: None)
+                return [str(getattr(data(h), "participant_key", h)) for h in m]
+            return f"camera_info matched {of(self.info_w)}, detections matched {of(self.det_w)}, wanted {k} each"
+        wait_until("kpe_node's subscriptions", lambda: enough(self.info_w) and enough(self.det_w), 120, matched)
         for r in readers:
             wait_until("kpe_node's publishers", lambda r=r: has_match(r, "publications"))
 
@@ -526,7 +536,7 @@ def listen(n_enc, n_det, timeout, frames=None):
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     det_r = p.reader("rt/detections", T.Detection2DArray)
     info_r = p.reader("rt/camera/camera_info", T.CameraInfo)
-    print(f"peer: Cyclone DDS {peer_version()}", flush=True)
+    print(f"peer: Cyclone DDS {peer_version()}, participant {getattr(p.dp, 'guid', '?')}", flush=True)
     if os.environ.get("KPE_PEER_WAIT_NODE") == "1":
         # The node's writers reach this participant once its diagnostics do (with security,
         # after the handshake and the key exchange, which take seconds under load): a
