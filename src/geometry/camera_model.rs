@@ -158,6 +158,40 @@ struct GuessTable {
     points: Vec<[f64; 2]>,
 }
 
+impl GuessTable {
+    /// The cell of `(u, v)` (the nearest one for points outside the table): its top-left
+    /// node and the position inside it, in cell units.
+    #[inline(always)]
+    fn cell(&self, u: f64, v: f64) -> (u32, f64, f64) {
+        let (fu, fv) = (u / self.stride, v / self.stride);
+        let cmax = self.cols.saturating_sub(2) as f64;
+        let rmax = self.rows.saturating_sub(2) as f64;
+        // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.
+        let c = fu.floor().max(0.0).min(cmax);
+        let r = fv.floor().max(0.0).min(rmax);
+        // In range: the table has at most MAX_GUESS_NODES nodes.
+        let cols = u32::try_from(self.cols).unwrap_or(u32::MAX);
+        let node = (r as u32).wrapping_mul(cols).wrapping_add(c as u32);
+        (node, fu - c, fv - r)
+    }
+
+    /// The bilinear blend of the cell at `node` at `(a, b)`; NaN when a corner is beyond the
+    /// fold or outside the table.
+    #[inline(always)]
+    fn blend(&self, node: u32, a: f64, b: f64) -> (f64, f64) {
+        let pair = |k: usize| match self.points.get(k..k.saturating_add(2)) {
+            Some([p, q]) => [p[0], p[1], q[0], q[1]],
+            _ => [f64::NAN; 4],
+        };
+        let (top, bottom) = (pair(node as usize), pair(node as usize + self.cols));
+        let lerp = |k: usize| {
+            (1.0 - b) * ((1.0 - a) * top[k] + a * top[k + 2])
+                + b * ((1.0 - a) * bottom[k] + a * bottom[k + 2])
+        };
+        (lerp(0), lerp(1))
+    }
+}
+
 /// `info` with subnormal numbers in K, D, R and P set to zero. No real calibration holds one,
 /// but arithmetic on them is about a hundred times slower on x86: fuzzing found a CameraInfo
 /// with a 2.5e-321 coefficient that took minutes to build a model from.
@@ -328,61 +362,29 @@ impl CameraModel {
     /// poor start (and a NaN one, from nodes beyond the fold).
     #[inline(always)]
     fn guess_clamped(&self, u: f64, v: f64) -> (f64, f64) {
-        let g = &self.guess;
-        let (fu, fv) = (u / g.stride, v / g.stride);
-        let cmax = g.cols.saturating_sub(2) as f64;
-        let rmax = g.rows.saturating_sub(2) as f64;
-        // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.
-        let c = fu.floor().max(0.0).min(cmax);
-        let r = fv.floor().max(0.0).min(rmax);
-        let (a, b) = (fu - c, fv - r);
-        let i = r as usize * g.cols + c as usize;
-        let cell = |k: usize| g.points.get(k).copied().unwrap_or([f64::NAN; 2]);
-        let (p00, p01) = (cell(i), cell(i + 1));
-        let (p10, p11) = (cell(i + g.cols), cell(i + g.cols + 1));
-        let lerp = |k: usize| {
-            (1.0 - b) * ((1.0 - a) * p00[k] + a * p01[k]) + b * ((1.0 - a) * p10[k] + a * p11[k])
-        };
-        (lerp(0), lerp(1))
+        let (node, a, b) = self.guess.cell(u, v);
+        self.guess.blend(node, a, b)
     }
 
-    /// `guess_clamped` for many points, with the same arithmetic (so the same starts): each
-    /// point's cell is found in a loop that vectorises (its node index as a u32, which the
-    /// vector units convert to, where a usize conversion stays scalar), then its corners are
-    /// read as two adjacent pairs and blended. Same-process timing on the bench's KITTI boxes:
-    /// 7-8 % off distorted sparse KPE.
+    /// `guess_clamped` for many points: the cells are found in one loop, which vectorises
+    /// (`GuessTable::cell` gives a u32 index, a conversion the vector units have where a
+    /// usize one stays scalar), and blended in a second. Same-process timing on the bench's
+    /// KITTI boxes: 7-8 % off distorted sparse KPE.
     #[inline(always)]
     fn guess_lanes(&self, us: &[f64], vs: &[f64], x: &mut [f64], y: &mut [f64]) {
         const CHUNK: usize = 64;
         let g = &self.guess;
-        let cmax = g.cols.saturating_sub(2) as f64;
-        let rmax = g.rows.saturating_sub(2) as f64;
-        let cols = u32::try_from(g.cols).unwrap_or(u32::MAX);
-        let (mut a, mut b, mut node) = ([0.0f64; CHUNK], [0.0f64; CHUNK], [0u32; CHUNK]);
+        let (mut node, mut a, mut b) = ([0u32; CHUNK], [0.0f64; CHUNK], [0.0f64; CHUNK]);
         let lanes = us.chunks(CHUNK).zip(vs.chunks(CHUNK));
         for ((us, vs), (x, y)) in lanes.zip(x.chunks_mut(CHUNK).zip(y.chunks_mut(CHUNK))) {
-            let cells = us.iter().zip(vs).zip(a.iter_mut().zip(b.iter_mut()));
-            for (((u, v), (a, b)), node) in cells.zip(node.iter_mut()) {
-                let (fu, fv) = (u / g.stride, v / g.stride);
-                // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.
-                let c = fu.floor().max(0.0).min(cmax);
-                let r = fv.floor().max(0.0).min(rmax);
-                (*a, *b) = (fu - c, fv - r);
-                // In range: the table has at most MAX_GUESS_NODES nodes.
-                *node = (r as u32).wrapping_mul(cols).wrapping_add(c as u32);
+            // Three arrays, not one of triples, so that the loop vectorises.
+            let cells = node.iter_mut().zip(a.iter_mut().zip(b.iter_mut()));
+            for ((u, v), (node, (a, b))) in us.iter().zip(vs).zip(cells) {
+                (*node, *a, *b) = g.cell(*u, *v);
             }
-            let points = x.iter_mut().zip(y.iter_mut());
-            for (((x, y), (a, b)), i) in points.zip(a.iter().zip(&b)).zip(&node) {
-                let pair = |k: usize| match g.points.get(k..k + 2) {
-                    Some([p, q]) => [p[0], p[1], q[0], q[1]],
-                    _ => [f64::NAN; 4],
-                };
-                let (top, bottom) = (pair(*i as usize), pair(*i as usize + g.cols));
-                let lerp = |k: usize| {
-                    (1.0 - b) * ((1.0 - a) * top[k] + a * top[k + 2])
-                        + b * ((1.0 - a) * bottom[k] + a * bottom[k + 2])
-                };
-                (*x, *y) = (lerp(0), lerp(1));
+            let cells = node.iter().zip(a.iter().zip(&b));
+            for ((x, y), (node, (a, b))) in x.iter_mut().zip(y.iter_mut()).zip(cells) {
+                (*x, *y) = g.blend(*node, *a, *b);
             }
         }
     }
@@ -661,22 +663,7 @@ mod guess_tests {
     fn many_point_starts_are_the_one_point_starts_bit_for_bit() {
         // KITTI's strong barrel lens, whose image corners lie beyond the fold (NaN nodes):
         // points inside, on cell edges, outside the table on every side, huge and NaN.
-        let info = CameraInfo {
-            width: 1242,
-            height: 375,
-            distortion_model: "plumb_bob".into(),
-            d: vec![
-                -0.3691481,
-                0.1968681,
-                0.001353473,
-                0.0005677587,
-                -0.06770705,
-            ],
-            k: [
-                721.5377, 0.0, 609.5593, 0.0, 721.5377, 172.854, 0.0, 0.0, 1.0,
-            ],
-            ..Default::default()
-        };
+        let info = crate::commands::bench::kitti_camera(true);
         let m = CameraModel::new(&info, LensMode::Auto, false).expect("model");
         let mut pts: Vec<(f64, f64)> = (0..5000)
             .map(|i| {

@@ -125,22 +125,23 @@ class MatchCount(Listener):
 COUNTS = {}
 
 
-def writer(dp, topic, typ, qos):
-    if hasattr(DataWriter, "get_matched_subscriptions"):
-        return DataWriter(dp, Topic(dp, topic, typ), qos=qos)
+def endpoint(cls, query, dp, topic, typ, qos):
+    """A `cls` (DataWriter or DataReader) on `topic`; where the binding has no `query` for
+    its matches (Cyclone 0.10), with a MatchCount listener that `has_match` reads."""
+    if hasattr(cls, query):
+        return cls(dp, Topic(dp, topic, typ), qos=qos)
     count = MatchCount()
-    w = DataWriter(dp, Topic(dp, topic, typ), qos=qos, listener=count)
-    COUNTS[id(w)] = count
-    return w
+    e = cls(dp, Topic(dp, topic, typ), qos=qos, listener=count)
+    COUNTS[id(e)] = count
+    return e
+
+
+def writer(dp, topic, typ, qos):
+    return endpoint(DataWriter, "get_matched_subscriptions", dp, topic, typ, qos)
 
 
 def reader(dp, topic, typ, qos):
-    if hasattr(DataReader, "get_matched_publications"):
-        return DataReader(dp, Topic(dp, topic, typ), qos=qos)
-    count = MatchCount()
-    r = DataReader(dp, Topic(dp, topic, typ), qos=qos, listener=count)
-    COUNTS[id(r)] = count
-    return r
+    return endpoint(DataReader, "get_matched_publications", dp, topic, typ, qos)
 
 
 def has_match(entity, what):
