@@ -1,6 +1,7 @@
 //! Faults on the wire (issue 18), made by nftables inside the private network namespace
 //! (`tests/scripts/netns.sh`): random loss of every UDP datagram on loopback, a link that
-//! goes down for 5 s, and a subscriber that reads slower than the node publishes. The peers
+//! goes down for 5 s and one that stays down past the peers' lease, and a subscriber that
+//! reads slower than the node publishes. The peers
 //! are Cyclone DDS 11 (`tests/peers/dds_peer.py`); every encoding is checked in f64.
 
 mod common;
@@ -54,6 +55,36 @@ fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
     assert!(lost >= 60, "{out}");
     assert_eq!(frames_in, before + during + after, "{out}");
     assert!(150 * 2 - 2 * frames_in <= lost + 6, "{out}");
+}
+
+#[test]
+fn a_link_down_past_the_peers_lease_resumes_once_they_are_discovered_again() {
+    // 15 s down, longer than the Cyclone participants' 10 s lease: the node loses both
+    // peers and all their endpoints. Cyclone re-announces a participant, and re-sends its
+    // endpoints, under the sequence numbers the node had already seen; before the RustDDS
+    // patch that forgets a lost participant's discovery samples, no frame ever came back.
+    let (ok, out) = in_netns("link_down.sh", &[("OUTAGE", "15"), ("FRAMES", "300")]);
+    assert!(ok, "{out}");
+    assert!(out.contains("outage 15."), "{out}");
+    let before = common::number_after(&out, " s: ");
+    let during = common::number_after(&out, " frames before, ");
+    let after = common::number_after(&out, " during, ");
+    // 300 frames at 10 Hz, the outage from 8 s to 23 s: about 70 after it.
+    assert!(during <= 2, "{out}");
+    assert!(before >= 20 && after >= 20, "{out}");
+    let first = out
+        .split("first after recovery in ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no frame after the outage\n{out}"));
+    // Rediscovery waits for the peers' next announcements (Cyclone: every few seconds).
+    assert!(
+        first <= 10.0,
+        "frames resumed {first} s after recovery\n{out}"
+    );
+    let frames_in = common::number_after(&out, "kpe_node: ");
+    assert_eq!(frames_in, before + during + after, "{out}");
 }
 
 #[test]
