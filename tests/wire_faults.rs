@@ -12,7 +12,10 @@ use common::in_netns;
 fn at_30_percent_loss_every_frame_arrives_once_and_in_order() {
     // Loss both ways from before the publisher starts: discovery, data and repairs all
     // suffer it. Before the RustDDS lease patch one run in three lost the frames after a
-    // Cyclone participant's single dropped SPDP announcement (docs/reliability.md).
+    // Cyclone participant's single dropped SPDP announcement; before the patch that
+    // forgets a lost participant's discovery samples, about one in ten never matched: a
+    // publisher the node expired before the publisher had learned of the node was never
+    // discovered again (docs/reliability.md).
     let (ok, out) = in_netns("lossy_link.sh", &[("LOSS", "30"), ("N", "24")]);
     assert!(ok, "{out}");
     assert!(out.contains("arrived 24 encodings, 24 distinct"), "{out}");
