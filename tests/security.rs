@@ -184,6 +184,37 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
 }
 
 #[test]
+fn secured_link_down_for_5_s_repairs_every_frame() {
+    // Secured Cyclone 0.10 -> secured node (reliable inputs) -> secured Cyclone 0.10, with
+    // all UDP dropped for 5 s mid-stream: the frames sent during the outage are repaired
+    // after it. Before RustDDS patch 12 no frame came after the outage: Cyclone's repairs
+    // are DATA_FRAGs whose payloads it encrypts one by one, and each was refused.
+    let py10 = common::cyclone_010_python();
+    let dir = common::temp_dir("security_link_down");
+    let cmd = format!("bash {}", script("secure_link_down.sh").display());
+    let (code, out, err) = in_netns(
+        &cmd,
+        &[
+            ("PY10", py10.as_str()),
+            ("DIR", dir.to_str().expect("utf8")),
+        ],
+    );
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    assert!(all.contains("outage 5."), "{all}");
+    let before = common::number_after(&all, " s: ");
+    let during = common::number_after(&all, " frames before, ");
+    let after = common::number_after(&all, " during, ");
+    // Every frame once, in order (the listener asserts both), each checked in f64.
+    assert_eq!(before + during + after, 150, "{all}");
+    assert!(before >= 20 && after >= 20, "{all}");
+    assert!(
+        all.contains("kpe_node: 150 frames in, 150 encoded, 150 published"),
+        "{all}"
+    );
+}
+
+#[test]
 fn secured_replay_node_and_record_deliver_every_frame() {
     // replay --publish ros2 --publish-inputs -> run -> record, each in its own enclave,
     // Enforce, all RustDDS: every input message recorded, and an encoding of every

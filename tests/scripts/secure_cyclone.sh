@@ -11,29 +11,19 @@ here="$(dirname "$0")"
 peers="$here/../peers"
 bash "$here/make_keystore.sh" "$DIR/ks" /kpe_encoder /kpe_record /peer_pub /peer_listen || exit 1
 bash "$here/make_keystore.sh" "$DIR/rogue" /peer_pub /peer_listen || exit 1
-plugins="$(dirname "$(realpath "$(ls /usr/lib/*/libddsc.so | head -1)")")/libddsc0debian"
-uri() { # uri KEYSTORE ENCLAVE: Cyclone's security configuration for that enclave
-  local e="$1/enclaves/$2" l="$plugins"
-  echo "<CycloneDDS><Domain id=\"any\"><Security>\
-<Authentication><Library path=\"$l/libdds_security_auth.so\" initFunction=\"init_authentication\" finalizeFunction=\"finalize_authentication\"/>\
-<IdentityCertificate>file:$e/cert.pem</IdentityCertificate><PrivateKey>file:$e/key.pem</PrivateKey><IdentityCA>file:$e/identity_ca.cert.pem</IdentityCA></Authentication>\
-<AccessControl><Library path=\"$l/libdds_security_ac.so\" initFunction=\"init_access_control\" finalizeFunction=\"finalize_access_control\"/>\
-<PermissionsCA>file:$e/permissions_ca.cert.pem</PermissionsCA><Governance>file:$e/governance.p7s</Governance><Permissions>file:$e/permissions.p7s</Permissions></AccessControl>\
-<Cryptographic><Library path=\"$l/libdds_security_crypto.so\" initFunction=\"init_crypto\" finalizeFunction=\"finalize_crypto\"/></Cryptographic>\
-</Security></Domain></CycloneDDS>"
-}
+. "$here/cyclone010_uri.sh"
 export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$DIR/ks"
 "$KPE" record --out "$DIR/rec.mcap" --ros-args -p qos.input:=reliable >"$DIR/rec.out" 2>"$DIR/rec.err" &
 rec=$!
 "$KPE" run --ros-args -p qos.input:=reliable >"$DIR/node.out" 2>"$DIR/node.err" &
 node=$!
 # The listener says "listening" once the node's diagnostics reach it (secured matching).
-KPE_PEER_WAIT_NODE=1 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_listen)" timeout 150 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
+KPE_PEER_WAIT_NODE=1 CYCLONEDDS_URI="$(cyclone010_uri "$DIR/ks" peer_listen)" timeout 150 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 900); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
 # The publisher starts once the node, the recorder and the listener have matched its writers
 # (with security, that is after each handshake; it once took longer than 5 s under load).
-KPE_PEER_READERS=3 CYCLONEDDS_URI="$(uri "$DIR/ks" peer_pub)" timeout 90 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
+KPE_PEER_READERS=3 CYCLONEDDS_URI="$(cyclone010_uri "$DIR/ks" peer_pub)" timeout 90 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
 prc=$?
 wait $listen
 lrc=$?
@@ -41,11 +31,11 @@ echo "secured: publisher=$prc listener=$lrc"
 cat "$DIR/pub.out" "$DIR/listen.out"
 # Outsiders: detections from frame 100 on, so any encoding of theirs would be seen.
 for who in unsecured rogue; do
-  if [ $who = unsecured ]; then u="<CycloneDDS/>"; else u="$(uri "$DIR/rogue" peer_listen)"; fi
+  if [ $who = unsecured ]; then u="<CycloneDDS/>"; else u="$(cyclone010_uri "$DIR/rogue" peer_listen)"; fi
   CYCLONEDDS_URI="$u" timeout 60 "$PY10" "$peers/dds_peer.py" listen 1 1 12 >"$DIR/$who.listen" 2>&1 &
   l=$!
   sleep 1
-  if [ $who = rogue ]; then u="$(uri "$DIR/rogue" peer_pub)"; fi
+  if [ $who = rogue ]; then u="$(cyclone010_uri "$DIR/rogue" peer_pub)"; fi
   CYCLONEDDS_URI="$u" timeout 30 "$PY10" "$peers/dds_peer.py" publish 10 4 --from 100 >"$DIR/$who.pub" 2>&1
   wait $l
   echo "$who: $(tail -1 "$DIR/$who.listen")"
