@@ -205,13 +205,18 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
     let before = common::number_after(&all, " s: ");
     let during = common::number_after(&all, " frames before, ");
     let after = common::number_after(&all, " during, ");
-    // Every frame once, in order (the listener asserts both), each checked in f64.
-    assert_eq!(before + during + after, 150, "{all}");
-    assert!(before >= 20 && after >= 20, "{all}");
+    // The node got every frame (the repairs came through) and published each.
     assert!(
         all.contains("kpe_node: 150 frames in, 150 encoded, 150 published"),
         "{all}"
     );
+    // The listener got each at most once, in order (it asserts both), checked in f64; it
+    // may miss only frames the node's KEEP_LAST output replaced before every reader had
+    // acknowledged them (the repaired inputs arrive in a burst), and those are counted.
+    let replaced = common::number_after(&all, "input messages lost in transit, ");
+    let got = before + during + after;
+    assert!(got <= 150 && got + replaced >= 150, "{all}");
+    assert!(before >= 20 && after >= 20, "{all}");
 }
 
 #[test]
