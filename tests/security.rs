@@ -202,9 +202,12 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
     let all = format!("{out}{err}");
     assert_eq!(code, 0, "{all}");
     assert!(all.contains("outage 5."), "{all}");
-    let before = common::number_after(&all, " s: ");
-    let during = common::number_after(&all, " frames before, ");
-    let after = common::number_after(&all, " during, ");
+    let common::Outage {
+        before,
+        during,
+        after,
+        ..
+    } = common::outage_arrivals(&all);
     // The node got every frame (the repairs came through) and published each.
     assert!(
         all.contains("kpe_node: 150 frames in, 150 encoded, 150 published"),

@@ -37,17 +37,15 @@ fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
     assert!(ok, "{out}");
     // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
     // (A datagram already past the filter when it closes may still arrive.)
-    let before = common::number_after(&out, " s: ");
-    let during = common::number_after(&out, " frames before, ");
-    let after = common::number_after(&out, " during, ");
+    let common::Outage {
+        before,
+        during,
+        after,
+        first_after_s,
+    } = common::outage_arrivals(&out);
     assert!(during <= 2, "{out}");
     assert!(before >= 20 && after >= 20, "{out}");
-    let first = out
-        .split("first after recovery in ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or_else(|| panic!("no recovery time in {out}"));
+    let first = first_after_s.unwrap_or_else(|| panic!("no recovery time in {out}"));
     assert!(
         first <= 2.0,
         "frames resumed {first} s after recovery\n{out}"
@@ -69,18 +67,16 @@ fn a_link_down_past_the_peers_lease_resumes_once_they_are_discovered_again() {
     let (ok, out) = in_netns("link_down.sh", &[("OUTAGE", "15"), ("FRAMES", "300")]);
     assert!(ok, "{out}");
     assert!(out.contains("outage 15."), "{out}");
-    let before = common::number_after(&out, " s: ");
-    let during = common::number_after(&out, " frames before, ");
-    let after = common::number_after(&out, " during, ");
+    let common::Outage {
+        before,
+        during,
+        after,
+        first_after_s,
+    } = common::outage_arrivals(&out);
     // 300 frames at 10 Hz, the outage from 8 s to 23 s: about 70 after it.
     assert!(during <= 2, "{out}");
     assert!(before >= 20 && after >= 20, "{out}");
-    let first = out
-        .split("first after recovery in ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or_else(|| panic!("no frame after the outage\n{out}"));
+    let first = first_after_s.unwrap_or_else(|| panic!("no frame after the outage\n{out}"));
     // Rediscovery waits for the peers' next announcements (Cyclone: every few seconds).
     assert!(
         first <= 10.0,

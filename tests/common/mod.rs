@@ -382,6 +382,28 @@ pub fn peer_line(text: &str) -> &str {
 }
 
 /// The number right after `key` in `text`; panics (naming both) when there is none.
+/// What `dds_peer.py arrivals` printed about a link outage: frames that arrived before,
+/// during and after it, and how many seconds after it the first one came (None: never).
+pub struct Outage {
+    pub before: u64,
+    pub during: u64,
+    pub after: u64,
+    pub first_after_s: Option<f64>,
+}
+
+pub fn outage_arrivals(text: &str) -> Outage {
+    Outage {
+        before: number_after(text, " s: "),
+        during: number_after(text, " frames before, "),
+        after: number_after(text, " during, "),
+        first_after_s: text
+            .split("first after recovery in ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|s| s.parse::<f64>().ok()),
+    }
+}
+
 pub fn number_after(text: &str, key: &str) -> u64 {
     text.split(key)
         .nth(1)
