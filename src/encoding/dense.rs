@@ -108,6 +108,10 @@ impl DenseEncoder {
         out: &mut [f32],
     ) {
         let d = p.dense;
+        if p.kind == EncodingKind::Kpe && d.layout == DenseLayout::Chw {
+            self.pinhole_chw(model, b, p, out);
+            return;
+        }
         let (h, w) = (d.height as usize, d.width as usize);
         let c = p.dense_channels();
         // Channel indices fed by the column (x) and by the row (y).
@@ -166,6 +170,74 @@ impl DenseEncoder {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// Pinhole KPE in the default CHW layout, the commonest dense request. Each axis's
+    /// sinusoids are computed in lanes (the same IEEE operations, in the same order, as
+    /// [`axis_values`], so the bytes do not change), rung-major, so that each channel's source
+    /// is one contiguous row. An x channel is that row repeated down the plane, a y channel one
+    /// value per row; both are written by [`repeat_row`] and [`fill_rows`] with
+    /// the stores inline, since a `memcpy` call per 32-float row cost more than the row.
+    #[inline(always)]
+    fn pinhole_chw(
+        &mut self,
+        model: &CameraModel,
+        b: &PixelBox,
+        p: &EncodingParams,
+        out: &mut [f32],
+    ) {
+        let d = p.dense;
+        let (h, w) = (d.height as usize, d.width as usize);
+        let l = p.num_frequencies as usize;
+        let plane = h * w;
+        let axis = |lo, hi, n, c, f, s: &mut Vec<f64>, co: &mut Vec<f64>, dst: &mut Vec<f32>| {
+            axis_rungs(
+                AxisSpan {
+                    lo,
+                    hi,
+                    n,
+                    align: d.align_corners,
+                    c,
+                    f,
+                },
+                l,
+                s,
+                co,
+                dst,
+            );
+        };
+        let (sx, cx) = (&mut self.sx, &mut self.cx);
+        axis(
+            b.x_min,
+            b.x_max,
+            d.width,
+            model.cx(),
+            model.fx(),
+            sx,
+            cx,
+            &mut self.cols,
+        );
+        axis(
+            b.y_min,
+            b.y_max,
+            d.height,
+            model.cy(),
+            model.fy(),
+            sx,
+            cx,
+            &mut self.rows,
+        );
+        // Rung k's channels: 4k sin x, 4k + 1 cos x, 4k + 2 sin y, 4k + 3 cos y.
+        let planes = out.chunks_exact_mut(plane.max(1)).take(4 * l);
+        for (ch, dst) in planes.enumerate() {
+            let (k, part) = (ch / 4, ch % 4);
+            let row = 2 * k + part % 2;
+            if part < 2 {
+                repeat_row(dst, &self.cols[row * w..][..w]);
+            } else {
+                fill_rows(dst, &self.rows[row * h..][..h], w);
             }
         }
     }
@@ -253,6 +325,75 @@ fn repeat_first_row(plane: &mut [f32], w: usize) {
     }
 }
 
+/// One axis of a grid: `n` samples over `[lo, hi]`, and the camera's centre and focal length
+/// along it.
+#[derive(Clone, Copy)]
+struct AxisSpan {
+    lo: f64,
+    hi: f64,
+    n: u32,
+    align: bool,
+    c: f64,
+    f: f64,
+}
+
+/// The pinhole KPE sinusoids of every sample of an axis into `dst`, rung-major: rung k's sines
+/// of all samples, then its cosines. `s` and `co` are scratch.
+#[inline(always)]
+fn axis_rungs(a: AxisSpan, l: usize, s: &mut Vec<f64>, co: &mut Vec<f64>, dst: &mut Vec<f32>) {
+    let n = a.n as usize;
+    s.clear();
+    s.extend((0..a.n).map(|i| (sample(a.lo, a.hi, a.n, i, a.align) - a.c) / a.f));
+    co.clear();
+    co.resize(n, 0.0);
+    // SinCos::of_slope, in lanes.
+    for (t, h) in s.iter_mut().zip(co.iter_mut()) {
+        *h = 1.0 / (1.0 + *t * *t).sqrt();
+        *t *= *h;
+    }
+    dst.clear();
+    for k in 0..l {
+        dst.extend(s.iter().map(|v| *v as f32));
+        dst.extend(co.iter().map(|v| *v as f32));
+        if k + 1 < l {
+            double_angles(s, co);
+        }
+    }
+}
+
+/// Every row of `plane` (rows of `row.len()`) set to `row`. The row is copied in blocks of
+/// eight through a barrier, so the loop is not turned back into one `memcpy` call per row.
+#[inline(always)]
+fn repeat_row(plane: &mut [f32], row: &[f32]) {
+    let w = row.len();
+    if w == 0 {
+        return;
+    }
+    let (blocks, tail) = row.as_chunks::<8>();
+    for dst in plane.chunks_exact_mut(w) {
+        let (dst_blocks, dst_tail) = dst.as_chunks_mut::<8>();
+        for (d, s) in dst_blocks.iter_mut().zip(std::hint::black_box(blocks)) {
+            *d = *s;
+        }
+        for (d, s) in dst_tail.iter_mut().zip(tail) {
+            *d = *s;
+        }
+    }
+}
+
+/// Row `i` of `plane` (rows of `w`) filled with `values[i]`.
+#[inline(always)]
+fn fill_rows(plane: &mut [f32], values: &[f32], w: usize) {
+    for (dst, v) in plane.chunks_exact_mut(w.max(1)).zip(values) {
+        let (blocks, tail) = dst.as_chunks_mut::<8>();
+        let block = [*v; 8];
+        for d in blocks.iter_mut() {
+            *d = block;
+        }
+        tail.fill(*v);
+    }
+}
+
 /// `(sin a, cos a) -> (sin 2a, cos 2a)` over a row.
 #[inline(always)]
 fn double_angles(s: &mut [f64], c: &mut [f64]) {
@@ -321,7 +462,48 @@ fn axis_values(model: &CameraModel, p: &EncodingParams, t: f64, axis: usize, dst
 
 #[cfg(test)]
 mod tests {
-    use super::repeat_first_row;
+    use super::*;
+    use crate::encoding::DenseLayout;
+    use crate::geometry::LensMode;
+    use crate::msgs::sensor_msgs::CameraInfo;
+
+    /// The CHW fast path computes its sinusoids apart from [`axis_values`] (which HWC uses):
+    /// both layouts must hold the same bits, whatever the grid, the ladder and the alignment.
+    #[test]
+    fn pinhole_chw_holds_the_bits_of_hwc() {
+        let (f, cx, cy) = (721.5377, 609.5593, 172.854);
+        let info = CameraInfo {
+            width: 1242,
+            height: 375,
+            k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
+            p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+            ..CameraInfo::default()
+        };
+        let model = CameraModel::new(&info, LensMode::Auto, false).expect("pinhole model");
+        let b = PixelBox::from_corners(-40.5, 3.25, 1100.0, 390.0);
+        let mut enc = DenseEncoder::new();
+        for (h, w) in [(1, 1), (3, 5), (7, 9), (32, 32), (17, 64), (2, 33)] {
+            for l in [1u32, 3, 4, 6] {
+                for align in [false, true] {
+                    let mut p = EncodingParams::default();
+                    (p.dense.height, p.dense.width) = (h as u32, w as u32);
+                    p.num_frequencies = l;
+                    p.dense.align_corners = align;
+                    let c = p.dense_channels();
+                    let mut chw = vec![f32::NAN; p.dense_len()];
+                    enc.encode(&model, &b, &p, &mut chw).expect("chw");
+                    p.dense.layout = DenseLayout::Hwc;
+                    let mut hwc = vec![f32::NAN; p.dense_len()];
+                    enc.encode(&model, &b, &p, &mut hwc).expect("hwc");
+                    for (k, v) in chw.iter().enumerate() {
+                        let (ch, i, j) = (k / (h * w), k / w % h, k % w);
+                        let want = hwc[(i * w + j) * c + ch];
+                        assert_eq!(v.to_bits(), want.to_bits(), "{h}x{w} L{l} {ch},{i},{j}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_row_becomes_the_first_whatever_the_row_count() {
