@@ -13,9 +13,11 @@ use crate::io::iceoryx2::ShmPublisher;
 use crate::io::mcap::{BackgroundWriter, WriterError};
 #[cfg(feature = "ros2")]
 use crate::io::ros2::RosOutput;
-use crate::msgs::encode_into;
-use crate::msgs::foxglove_msgs::ImageAnnotations;
-use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem, annotations_into};
+#[cfg(feature = "mcap")]
+use crate::msgs::{encode_into, foxglove_msgs::ImageAnnotations};
+#[cfg(feature = "mcap")]
+use crate::pipeline::annotations_into;
+use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem};
 
 /// The output MCAP file and the channel the encodings go to.
 #[cfg(feature = "mcap")]
@@ -45,10 +47,12 @@ pub struct Outputs {
     #[cfg(feature = "ros2")]
     pub ros2: Option<RosOutput>,
     cdr: Vec<u8>,
+    #[cfg(feature = "mcap")]
     notes: Annotations,
 }
 
-/// Reused buffers of the annotations channel.
+/// Reused buffers of the annotations channel (written to MCAP files only).
+#[cfg(feature = "mcap")]
 #[derive(Default)]
 struct Annotations {
     message: ImageAnnotations,
@@ -62,6 +66,7 @@ struct MessageOutputs<'a> {
     #[cfg(feature = "ros2")]
     ros2: Option<&'a mut RosOutput>,
     cdr: &'a mut Vec<u8>,
+    #[cfg(feature = "mcap")]
     notes: &'a mut Annotations,
 }
 
@@ -120,6 +125,7 @@ impl Outputs {
             #[cfg(feature = "ros2")]
             ros2: self.ros2.as_mut(),
             cdr: &mut self.cdr,
+            #[cfg(feature = "mcap")]
             notes: &mut self.notes,
         };
         let mut emitted = 0;
