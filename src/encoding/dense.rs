@@ -366,8 +366,12 @@ fn axis_rungs(a: AxisSpan, l: usize, s: &mut Vec<f64>, co: &mut Vec<f64>, dst: &
 #[inline(always)]
 fn repeat_row(plane: &mut [f32], row: &[f32]) {
     let w = row.len();
-    if w == 0 {
-        return;
+    match w {
+        16 => return repeat_fixed::<16>(plane, row),
+        32 => return repeat_fixed::<32>(plane, row),
+        64 => return repeat_fixed::<64>(plane, row),
+        0 => return,
+        _ => {}
     }
     let (blocks, tail) = row.as_chunks::<8>();
     for dst in plane.chunks_exact_mut(w) {
@@ -381,9 +385,26 @@ fn repeat_row(plane: &mut [f32], row: &[f32]) {
     }
 }
 
+/// [`repeat_row`] for a common width: the row is held in registers and stored as a whole.
+#[inline(always)]
+fn repeat_fixed<const N: usize>(plane: &mut [f32], row: &[f32]) {
+    let Ok(r) = <[f32; N]>::try_from(row) else {
+        return;
+    };
+    for dst in plane.as_chunks_mut::<N>().0 {
+        *dst = r;
+    }
+}
+
 /// Row `i` of `plane` (rows of `w`) filled with `values[i]`.
 #[inline(always)]
 fn fill_rows(plane: &mut [f32], values: &[f32], w: usize) {
+    match w {
+        16 => return fill_fixed::<16>(plane, values),
+        32 => return fill_fixed::<32>(plane, values),
+        64 => return fill_fixed::<64>(plane, values),
+        _ => {}
+    }
     for (dst, v) in plane.chunks_exact_mut(w.max(1)).zip(values) {
         let (blocks, tail) = dst.as_chunks_mut::<8>();
         let block = [*v; 8];
@@ -391,6 +412,14 @@ fn fill_rows(plane: &mut [f32], values: &[f32], w: usize) {
             *d = block;
         }
         tail.fill(*v);
+    }
+}
+
+/// [`fill_rows`] for a common width.
+#[inline(always)]
+fn fill_fixed<const N: usize>(plane: &mut [f32], values: &[f32]) {
+    for (dst, v) in plane.as_chunks_mut::<N>().0.iter_mut().zip(values) {
+        *dst = [*v; N];
     }
 }
 
@@ -482,7 +511,7 @@ mod tests {
         let model = CameraModel::new(&info, LensMode::Auto, false).expect("pinhole model");
         let b = PixelBox::from_corners(-40.5, 3.25, 1100.0, 390.0);
         let mut enc = DenseEncoder::new();
-        for (h, w) in [(1, 1), (3, 5), (7, 9), (32, 32), (17, 64), (2, 33)] {
+        for (h, w) in [(1, 1), (3, 5), (7, 9), (5, 16), (32, 32), (17, 64), (2, 33)] {
             for l in [1u32, 3, 4, 6] {
                 for align in [false, true] {
                     let mut p = EncodingParams::default();
