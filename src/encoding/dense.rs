@@ -285,6 +285,10 @@ impl DenseEncoder {
                 }
                 continue;
             }
+            if d.layout == DenseLayout::Chw {
+                kpe_row_chw(r, l, plane, i * w, out);
+                continue;
+            }
             for ((((x, y), z), (sx, cx)), (sy, cy)) in
                 r.x.iter()
                     .zip(&r.y)
@@ -322,6 +326,61 @@ fn repeat_first_row(plane: &mut [f32], w: usize) {
         let n = filled.min(plane.len() - filled);
         plane.copy_within(..n, filled);
         filled += n;
+    }
+}
+
+/// The KPE channels of one grid row (its first sample at `base` in every plane) from the
+/// row's rays, in CHW: four samples at a time, the ladder kept in registers and each rung
+/// stored straight to its four planes. The same IEEE operations as the per-channel loops of
+/// the HWC path, so the same bits; about a quarter less time than those loops for 32-column
+/// rows, whose fixed per-loop costs outweighed their work.
+#[inline(always)]
+fn kpe_row_chw(r: &RayRows, l: usize, plane: usize, base: usize, out: &mut [f32]) {
+    let n = r.x.len().min(r.y.len()).min(r.z.len());
+    let (x, y, z) = (&r.x[..n], &r.y[..n], &r.z[..n]);
+    let (xb, x1) = x.as_chunks::<4>();
+    let (yb, y1) = y.as_chunks::<4>();
+    let (zb, z1) = z.as_chunks::<4>();
+    for (j, ((x, y), z)) in xb.iter().zip(yb).zip(zb).enumerate() {
+        kpe_block(x, y, z, l, plane, base + 4 * j, out);
+    }
+    let tail = base + 4 * xb.len();
+    for (j, ((x, y), z)) in x1.iter().zip(y1).zip(z1).enumerate() {
+        kpe_block(&[*x], &[*y], &[*z], l, plane, tail + j, out);
+    }
+}
+
+/// [`kpe_row_chw`] for `B` adjacent samples starting at offset `at` of each plane.
+#[inline(always)]
+fn kpe_block<const B: usize>(
+    x: &[f64; B],
+    y: &[f64; B],
+    z: &[f64; B],
+    l: usize,
+    plane: usize,
+    at: usize,
+    out: &mut [f32],
+) {
+    let (mut sx, mut cx, mut sy, mut cy) = ([0.0; B], [0.0; B], [0.0; B], [0.0; B]);
+    for q in 0..B {
+        let ix = inv_sqrt(x[q] * x[q] + z[q] * z[q]);
+        let iy = inv_sqrt(y[q] * y[q] + z[q] * z[q]);
+        (sx[q], cx[q]) = (x[q] * ix, z[q] * ix);
+        (sy[q], cy[q]) = (y[q] * iy, z[q] * iy);
+    }
+    for k in 0..l {
+        for (part, v) in [&sx, &cx, &sy, &cy].into_iter().enumerate() {
+            if let Some(dst) = out
+                .get_mut((4 * k + part) * plane + at..)
+                .and_then(|o| o.first_chunk_mut::<B>())
+            {
+                *dst = v.map(|v| v as f32);
+            }
+        }
+        if k + 1 < l {
+            double_angles(&mut sx, &mut cx);
+            double_angles(&mut sy, &mut cy);
+        }
     }
 }
 
@@ -496,22 +555,49 @@ mod tests {
     use crate::geometry::LensMode;
     use crate::msgs::sensor_msgs::CameraInfo;
 
-    /// The CHW fast path computes its sinusoids apart from [`axis_values`] (which HWC uses):
-    /// both layouts must hold the same bits, whatever the grid, the ladder and the alignment.
+    /// The CHW paths compute their sinusoids apart from the HWC ones ([`axis_values`] for a
+    /// pinhole camera, per-channel loops through a lens): both layouts must hold the same
+    /// bits, whatever the camera, the grid, the ladder and the alignment.
     #[test]
-    fn pinhole_chw_holds_the_bits_of_hwc() {
+    fn chw_holds_the_bits_of_hwc() {
         let (f, cx, cy) = (721.5377, 609.5593, 172.854);
-        let info = CameraInfo {
+        let mut info = CameraInfo {
             width: 1242,
             height: 375,
             k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
             p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
             ..CameraInfo::default()
         };
-        let model = CameraModel::new(&info, LensMode::Auto, false).expect("pinhole model");
+        let pinhole = CameraModel::new(&info, LensMode::Auto, false).expect("pinhole model");
+        info.distortion_model = "plumb_bob".into();
+        info.d = vec![
+            -0.3691481,
+            0.1968681,
+            0.001353473,
+            0.0005677587,
+            -0.06770705,
+        ];
+        let lens = CameraModel::new(&info, LensMode::Auto, false).expect("KITTI raw lens");
+        assert!(lens.is_distorted() && pinhole.is_pinhole());
+        for model in [&pinhole, &lens] {
+            chw_and_hwc_agree(model);
+        }
+    }
+
+    fn chw_and_hwc_agree(model: &CameraModel) {
         let b = PixelBox::from_corners(-40.5, 3.25, 1100.0, 390.0);
         let mut enc = DenseEncoder::new();
-        for (h, w) in [(1, 1), (3, 5), (7, 9), (5, 16), (32, 32), (17, 64), (2, 33)] {
+        for (h, w) in [
+            (1, 1),
+            (3, 5),
+            (4, 7),
+            (3, 6),
+            (7, 9),
+            (5, 16),
+            (32, 32),
+            (17, 64),
+            (2, 33),
+        ] {
             for l in [1u32, 3, 4, 6] {
                 for align in [false, true] {
                     let mut p = EncodingParams::default();
@@ -520,10 +606,10 @@ mod tests {
                     p.dense.align_corners = align;
                     let c = p.dense_channels();
                     let mut chw = vec![f32::NAN; p.dense_len()];
-                    enc.encode(&model, &b, &p, &mut chw).expect("chw");
+                    enc.encode(model, &b, &p, &mut chw).expect("chw");
                     p.dense.layout = DenseLayout::Hwc;
                     let mut hwc = vec![f32::NAN; p.dense_len()];
-                    enc.encode(&model, &b, &p, &mut hwc).expect("hwc");
+                    enc.encode(model, &b, &p, &mut hwc).expect("hwc");
                     for (k, v) in chw.iter().enumerate() {
                         let (ch, i, j) = (k / (h * w), k / w % h, k % w);
                         let want = hwc[(i * w + j) * c + ch];
