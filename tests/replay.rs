@@ -582,8 +582,6 @@ fn replay_streams_the_input_so_memory_does_not_grow_with_the_file() {
         rss[1]
     );
     assert!(rss[1] < rss[0] + 8 * 1024, "peak {rss:?} KiB (small, big)");
-    // 160 MB of logs: kept when an assertion above fails, not left behind once it passed.
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
