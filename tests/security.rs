@@ -191,11 +191,12 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
     // are DATA_FRAGs whose payloads it encrypts one by one, and each was refused.
     let py10 = common::cyclone_010_python();
     let dir = common::temp_dir("security_link_down");
-    let cmd = format!("bash {}", script("secure_link_down.sh").display());
+    let cmd = format!("bash {}", script("link_down.sh").display());
     let (code, out, err) = in_netns(
         &cmd,
         &[
-            ("PY10", py10.as_str()),
+            ("SECURE", "1"),
+            ("PY", py10.as_str()),
             ("DIR", dir.to_str().expect("utf8")),
         ],
     );

@@ -33,7 +33,8 @@ fn at_30_percent_loss_every_frame_arrives_once_and_in_order() {
 
 #[test]
 fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
-    let (ok, out) = in_netns("link_down.sh", &[]);
+    let dir = common::temp_dir("link_down");
+    let (ok, out) = in_netns("link_down.sh", &[("DIR", dir.to_str().expect("utf8"))]);
     assert!(ok, "{out}");
     // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
     // (A datagram already past the filter when it closes may still arrive.)
@@ -64,7 +65,12 @@ fn a_link_down_past_the_peers_lease_resumes_once_they_are_discovered_again() {
     // peers and all their endpoints. Cyclone re-announces a participant, and re-sends its
     // endpoints, under the sequence numbers the node had already seen; before the RustDDS
     // patch that forgets a lost participant's discovery samples, no frame ever came back.
-    let (ok, out) = in_netns("link_down.sh", &[("OUTAGE", "15"), ("FRAMES", "300")]);
+    let dir = common::temp_dir("link_down_15_s");
+    let env = [("OUTAGE", "15"), ("FRAMES", "300")];
+    let (ok, out) = in_netns(
+        "link_down.sh",
+        &[env[0], env[1], ("DIR", dir.to_str().expect("utf8"))],
+    );
     assert!(ok, "{out}");
     assert!(out.contains("outage 15."), "{out}");
     let common::Outage {

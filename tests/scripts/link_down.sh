@@ -1,25 +1,53 @@
 #!/bin/bash
 # A link that goes down mid-stream for OUTAGE s (default 5): nftables drops all UDP on
-# loopback, then nothing. The node keeps its default best-effort inputs (sensor_data, as
-# camera drivers publish): what was sent during the outage is lost, and counted. A Cyclone
-# publisher sends FRAMES frames (default 150) at 10 Hz from before the outage to after it;
-# the listener (dds_peer.py arrivals) times every encoding against the outage. An outage
-# longer than the Cyclone peers' 10 s lease makes the node lose both participants, so
-# frames resume only once it has discovered them again. Env: KPE, PY. Run inside netns.sh.
+# loopback, then nothing. A Cyclone publisher sends FRAMES frames (default 150) at 10 Hz from
+# before the outage to after it; the listener (dds_peer.py arrivals: each encoding checked in
+# f64, none twice, in order) times every encoding against the outage.
+# - Plain: the node keeps its default best-effort inputs (sensor_data, as camera drivers
+#   publish), so what was sent during the outage is lost, and counted. An outage longer than
+#   the Cyclone peers' 10 s lease makes the node lose both participants, so frames resume
+#   only once it has discovered them again.
+# - SECURE=1: SROS2, Enforce, governance asking for authentication and encryption; the peers
+#   are Cyclone 0.10 (PY is their Python) and the node takes its inputs reliably, so what the
+#   outage took is repaired after it. Cyclone repairs a protected sample in DATA_FRAGs whose
+#   payloads it encrypts fragment by fragment (RustDDS patch 12).
+# Env: KPE, PY; SECURE, OUTAGE, FRAMES, DIR (logs and keystore; a new folder if unset).
+# Run inside netns.sh.
 set -u
-peers="$(dirname "$0")/../peers"
-log=$(mktemp -d)
+here="$(dirname "$0")"
+peers="$here/../peers"
+log=${DIR:-$(mktemp -d)}
+secure=${SECURE:-0}
+outage=${OUTAGE:-5} frames=${FRAMES:-150}
+node_args=(run)
+if [ "$secure" = 1 ]; then
+    . "$here/cyclone010_uri.sh"
+    bash "$here/make_keystore.sh" "$log/ks" /kpe_encoder /peer_pub /peer_listen || exit 1
+    export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$log/ks"
+    node_args=(run --ros-args -p qos.input:=reliable)
+fi
+# Runs a peer's command, in its enclave when secured.
+peer() {
+    local enclave=$1
+    shift
+    if [ "$secure" = 1 ]; then
+        CYCLONEDDS_URI="$(cyclone010_uri "$log/ks" "$enclave")" "$@"
+    else
+        "$@"
+    fi
+}
 mono() { "$PY" -c 'import time; print(time.monotonic())'; }
 nft add table inet kpe_down || exit 1
 nft add chain inet kpe_down in '{ type filter hook input priority 0; }' || exit 1
-"$KPE" run >"$log/node.out" 2>"$log/node.err" &
+"$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
 node=$!
-outage=${OUTAGE:-5} frames=${FRAMES:-150}
-listen_s=$((frames / 10 + 13))
-timeout $((listen_s + 30)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
+# Secured peers spend a few seconds on the handshakes before the first frame.
+listen_s=$((frames / 10 + 13 + 7 * secure))
+peer peer_listen timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
-KPE_PEER_READERS=1 timeout $((listen_s + 30)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
+# The publisher starts once the node's readers have matched (after any handshake).
+peer peer_pub env KPE_PEER_READERS=1 timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
 pub=$!
 sleep 8
 down=$(mono)
@@ -38,5 +66,5 @@ nrc=$?
 nft delete table inet kpe_down
 cat "$log/pub.out" "$log/listen.out"
 grep -h 'kpe_node:' "$log/node.err"
-echo "publisher=$prc listener=$lrc node=$nrc (logs: $log)"
+echo "secure=$secure: publisher=$prc listener=$lrc node=$nrc (logs: $log)"
 [ $prc -eq 0 ] && [ $lrc -eq 0 ] && [ $nrc -eq 0 ]
