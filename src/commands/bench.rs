@@ -308,7 +308,8 @@ fn replay_figures() -> anyhow::Result<ReplayFigures> {
         ..SynthOptions::default()
     };
     super::synth::write_synth(&synth, &input)?;
-    let params = Parameters::default();
+    // `replay`'s own defaults (annotations on), as the "default options" mean.
+    let params = Parameters::replay_defaults();
     let log = InputLog::open(&input, super::replay::limit_usize(params.max_message_bytes))?;
     let mut opts = ReplayOptions {
         rate: None,
@@ -328,6 +329,8 @@ fn replay_figures() -> anyhow::Result<ReplayFigures> {
     let best = |opts: &ReplayOptions| -> anyhow::Result<(f64, u64)> {
         let mut best = (0.0f64, 0);
         for _ in 0..3 {
+            // A new file each time: truncating the last run's 110 MB is not the replay's work.
+            let _ = std::fs::remove_file(&out);
             let start = Instant::now();
             let s =
                 replay_log(&log, Some(&out), &params, &RosArgs::default(), opts).map_err(|e| {
