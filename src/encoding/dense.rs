@@ -192,43 +192,18 @@ impl DenseEncoder {
         let (h, w) = (d.height as usize, d.width as usize);
         let l = p.num_frequencies as usize;
         let plane = h * w;
-        let axis = |lo, hi, n, c, f, s: &mut Vec<f64>, co: &mut Vec<f64>, dst: &mut Vec<f32>| {
-            axis_rungs(
-                AxisSpan {
-                    lo,
-                    hi,
-                    n,
-                    align: d.align_corners,
-                    c,
-                    f,
-                },
-                l,
-                s,
-                co,
-                dst,
-            );
+        let span = |lo, hi, n, c, f| AxisSpan {
+            lo,
+            hi,
+            n,
+            align: d.align_corners,
+            c,
+            f,
         };
-        let (sx, cx) = (&mut self.sx, &mut self.cx);
-        axis(
-            b.x_min,
-            b.x_max,
-            d.width,
-            model.cx(),
-            model.fx(),
-            sx,
-            cx,
-            &mut self.cols,
-        );
-        axis(
-            b.y_min,
-            b.y_max,
-            d.height,
-            model.cy(),
-            model.fy(),
-            sx,
-            cx,
-            &mut self.rows,
-        );
+        let columns = span(b.x_min, b.x_max, d.width, model.cx(), model.fx());
+        let rows = span(b.y_min, b.y_max, d.height, model.cy(), model.fy());
+        axis_rungs(columns, l, &mut self.sx, &mut self.cx, &mut self.cols);
+        axis_rungs(rows, l, &mut self.sx, &mut self.cx, &mut self.rows);
         // Rung k's channels: 4k sin x, 4k + 1 cos x, 4k + 2 sin y, 4k + 3 cos y.
         let planes = out.chunks_exact_mut(plane.max(1)).take(4 * l);
         for (ch, dst) in planes.enumerate() {
@@ -332,8 +307,9 @@ fn repeat_first_row(plane: &mut [f32], w: usize) {
 /// The KPE channels of one grid row (its first sample at `base` in every plane) from the
 /// row's rays, in CHW: four samples at a time, the ladder kept in registers and each rung
 /// stored straight to its four planes. The same IEEE operations as the per-channel loops of
-/// the HWC path, so the same bits; about a quarter less time than those loops for 32-column
-/// rows, whose fixed per-loop costs outweighed their work.
+/// the HWC path, so the same bits. Those loops, sixteen short ones a rung for a 32-column
+/// row, cost more in fixed overheads than in work: this way the whole 32 x 32 path takes a
+/// seventh less time.
 #[inline(always)]
 fn kpe_row_chw(r: &RayRows, l: usize, plane: usize, base: usize, out: &mut [f32]) {
     let n = r.x.len().min(r.y.len()).min(r.z.len());
