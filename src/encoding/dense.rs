@@ -48,6 +48,27 @@ impl DenseEncoder {
         Self::default()
     }
 
+    /// Sizes the scratch space for grids of `p`, so that no frame of those settings
+    /// allocates, whichever thread's encoder a frame's ROIs happen to go to (two threads
+    /// share big frames ROI by ROI, so an encoder may see its first ROI in any frame).
+    pub fn reserve(&mut self, p: &EncodingParams) {
+        let (h, w) = (p.dense.height as usize, p.dense.width as usize);
+        let per_axis = p.dense_channels().div_ceil(2).max(3);
+        let n = w.max(h);
+        reserve_to(&mut self.cols, per_axis * w);
+        reserve_to(&mut self.rows, per_axis * h);
+        for v in [
+            &mut self.us,
+            &mut self.sx,
+            &mut self.cx,
+            &mut self.sy,
+            &mut self.cy,
+        ] {
+            reserve_to(v, n);
+        }
+        self.rays.reserve(w);
+    }
+
     /// Fills `out` (`params.dense_len()` values) with the dense encoding of box `b`.
     pub fn encode(
         &mut self,
@@ -289,6 +310,11 @@ impl DenseEncoder {
         }
         stats
     }
+}
+
+/// Room for `n` elements in `v` in all.
+fn reserve_to<T>(v: &mut Vec<T>, n: usize) {
+    v.reserve(n.saturating_sub(v.len()));
 }
 
 /// Fills every row of `plane` (rows of `w`) with its first row, doubling the filled part each

@@ -97,6 +97,21 @@ pub struct RayRows {
 }
 
 impl RayRows {
+    /// Room for rows of `n` samples, so that later rows of that size do not allocate.
+    pub fn reserve(&mut self, n: usize) {
+        for v in [
+            &mut self.xd,
+            &mut self.yd,
+            &mut self.x,
+            &mut self.y,
+            &mut self.z,
+        ] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        self.in_domain
+            .reserve(n.saturating_sub(self.in_domain.len()));
+    }
+
     fn resize(&mut self, n: usize) {
         for v in [
             &mut self.xd,
@@ -423,7 +438,9 @@ impl CameraModel {
         );
         let lo = (first.min(last) * inv).floor().max(0.0) as usize;
         let hi = ((first.max(last) * inv).floor().max(0.0) as usize + 2).min(g.cols);
+        // Room for a whole table row at once: a wider box later must not allocate.
         blend.clear();
+        blend.reserve(g.cols);
         if lo < hi {
             blend.extend(
                 top[lo..hi]

@@ -104,7 +104,7 @@ pub struct Pipeline {
 
 impl Pipeline {
     pub fn new(config: &PipelineConfig) -> Self {
-        Self {
+        let mut p = Self {
             config: config.clone(),
             enc: config.encoding,
             assembler: FrameAssembler::new(
@@ -126,7 +126,15 @@ impl Pipeline {
             prepared: None,
             counters: Counters::default(),
             last_problem: None,
-        }
+        };
+        p.reserve_scratch();
+        p
+    }
+
+    /// Sizes both dense encoders for the current settings (see [`DenseEncoder::reserve`]).
+    fn reserve_scratch(&mut self) {
+        self.dense.reserve(&self.enc);
+        self.dense_second.reserve(&self.enc);
     }
 
     pub fn counters(&self) -> &Counters {
@@ -156,6 +164,7 @@ impl Pipeline {
             };
         }
         self.enc = config.encoding;
+        self.reserve_scratch();
         if self.tensors.as_ref().map(TensorWriter::norm) != config.crop_tensor {
             self.tensors = config.crop_tensor.map(TensorWriter::new);
         }
