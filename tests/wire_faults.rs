@@ -31,31 +31,38 @@ fn at_30_percent_loss_every_frame_arrives_once_and_in_order() {
     assert!(checked >= 24 * 18, "{out}");
 }
 
-#[test]
-fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
-    let dir = common::temp_dir("link_down");
-    let (ok, out) = in_netns("link_down.sh", &[("DIR", dir.to_str().expect("utf8"))]);
+/// Runs `link_down.sh` with `env` (logs in a test folder named `name`), asserts that it
+/// succeeded, and checks what every outage run must show: at most 2 frames during the
+/// outage (a datagram already past the filter when it closes may still arrive), at least 20
+/// before and after it, and the first after it within `resumed_within_s`.
+fn link_down(name: &str, env: &[(&str, &str)], resumed_within_s: f64) -> (String, common::Outage) {
+    let dir = common::temp_dir(name);
+    let mut env = env.to_vec();
+    env.push(("DIR", dir.to_str().expect("utf8")));
+    let (ok, out) = in_netns("link_down.sh", &env);
     assert!(ok, "{out}");
-    // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
-    // (A datagram already past the filter when it closes may still arrive.)
-    let common::Outage {
-        before,
-        during,
-        after,
-        first_after_s,
-    } = common::outage_arrivals(&out);
-    assert!(during <= 2, "{out}");
-    assert!(before >= 20 && after >= 20, "{out}");
-    let first = first_after_s.unwrap_or_else(|| panic!("no recovery time in {out}"));
+    let o = common::outage_arrivals(&out);
+    assert!(o.during <= 2, "{out}");
+    assert!(o.before >= 20 && o.after >= 20, "{out}");
+    let first = o
+        .first_after_s
+        .unwrap_or_else(|| panic!("no frame after the outage\n{out}"));
     assert!(
-        first <= 2.0,
+        first <= resumed_within_s,
         "frames resumed {first} s after recovery\n{out}"
     );
+    (out, o)
+}
+
+#[test]
+fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
+    // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
+    let (out, o) = link_down("link_down", &[], 2.0);
     // The node kept running and counted what the outage took, in diagnostics too.
     let lost = common::number_after(&out, "input messages lost in transit ");
     let frames_in = common::number_after(&out, "kpe_node: ");
     assert!(lost >= 60, "{out}");
-    assert_eq!(frames_in, before + during + after, "{out}");
+    assert_eq!(frames_in, o.before + o.during + o.after, "{out}");
     assert!(150 * 2 - 2 * frames_in <= lost + 6, "{out}");
 }
 
@@ -65,31 +72,13 @@ fn a_link_down_past_the_peers_lease_resumes_once_they_are_discovered_again() {
     // peers and all their endpoints. Cyclone re-announces a participant, and re-sends its
     // endpoints, under the sequence numbers the node had already seen; before the RustDDS
     // patch that forgets a lost participant's discovery samples, no frame ever came back.
-    let dir = common::temp_dir("link_down_15_s");
+    // 300 frames at 10 Hz, the outage from 8 s to 23 s: about 70 after it. Rediscovery
+    // waits for the peers' next announcements (Cyclone: every few seconds), hence 10 s.
     let env = [("OUTAGE", "15"), ("FRAMES", "300")];
-    let (ok, out) = in_netns(
-        "link_down.sh",
-        &[env[0], env[1], ("DIR", dir.to_str().expect("utf8"))],
-    );
-    assert!(ok, "{out}");
+    let (out, o) = link_down("link_down_15_s", &env, 10.0);
     assert!(out.contains("outage 15."), "{out}");
-    let common::Outage {
-        before,
-        during,
-        after,
-        first_after_s,
-    } = common::outage_arrivals(&out);
-    // 300 frames at 10 Hz, the outage from 8 s to 23 s: about 70 after it.
-    assert!(during <= 2, "{out}");
-    assert!(before >= 20 && after >= 20, "{out}");
-    let first = first_after_s.unwrap_or_else(|| panic!("no frame after the outage\n{out}"));
-    // Rediscovery waits for the peers' next announcements (Cyclone: every few seconds).
-    assert!(
-        first <= 10.0,
-        "frames resumed {first} s after recovery\n{out}"
-    );
     let frames_in = common::number_after(&out, "kpe_node: ");
-    assert_eq!(frames_in, before + during + after, "{out}");
+    assert_eq!(frames_in, o.before + o.during + o.after, "{out}");
 }
 
 #[test]

@@ -97,15 +97,20 @@ pub struct RayRows {
 }
 
 impl RayRows {
-    /// Room for rows of `n` samples, so that later rows of that size do not allocate.
-    pub fn reserve(&mut self, n: usize) {
-        for v in [
+    /// The per-sample lanes of numbers.
+    fn lanes(&mut self) -> [&mut Vec<f64>; 5] {
+        [
             &mut self.xd,
             &mut self.yd,
             &mut self.x,
             &mut self.y,
             &mut self.z,
-        ] {
+        ]
+    }
+
+    /// Room for rows of `n` samples, so that later rows of that size do not allocate.
+    pub fn reserve(&mut self, n: usize) {
+        for v in self.lanes() {
             v.reserve(n.saturating_sub(v.len()));
         }
         self.in_domain
@@ -113,13 +118,7 @@ impl RayRows {
     }
 
     fn resize(&mut self, n: usize) {
-        for v in [
-            &mut self.xd,
-            &mut self.yd,
-            &mut self.x,
-            &mut self.y,
-            &mut self.z,
-        ] {
+        for v in self.lanes() {
             v.resize(n, 0.0);
         }
         self.in_domain.resize(n, true);

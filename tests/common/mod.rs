@@ -415,7 +415,6 @@ pub fn peer_line(text: &str) -> &str {
     text.lines().find(|l| l.starts_with("peer:")).unwrap_or("")
 }
 
-/// The number right after `key` in `text`; panics (naming both) when there is none.
 /// What `dds_peer.py arrivals` printed about a link outage: frames that arrived before,
 /// during and after it, and how many seconds after it the first one came (None: never).
 pub struct Outage {
@@ -438,6 +437,7 @@ pub fn outage_arrivals(text: &str) -> Outage {
     }
 }
 
+/// The number right after `key` in `text`; panics (naming both) when there is none.
 pub fn number_after(text: &str, key: &str) -> u64 {
     text.split(key)
         .nth(1)
