@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use kpe_node::commands::{self, Failure};
 use kpe_node::config::{self, RosArgs};
+use kpe_node::io::wiring::Transports;
 use kpe_node::synth::{SynthCamera, SynthOptions};
 
 #[derive(Parser)]
@@ -125,9 +126,10 @@ struct ReplayArgs {
     /// Output .mcap file.
     #[arg(long)]
     out: PathBuf,
-    /// Where to publish what is computed besides the output file.
-    #[arg(long, value_enum, default_value_t = Publish::None)]
-    publish: Publish,
+    /// Where to publish what is computed besides the output file: a list of ros2 and
+    /// iceoryx2 (`--publish ros2,iceoryx2`; `both` and `none` are aliases).
+    #[arg(long, default_value = "none", value_parser = Transports::parse)]
+    publish: Transports,
     /// Pace playback by log time at this rate (1.0 = real time).
     #[arg(long, conflicts_with = "fast")]
     rate: Option<f64>,
@@ -178,14 +180,6 @@ struct SynthArgs {
     images: bool,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Publish {
-    Ros2,
-    Iceoryx2,
-    Both,
-    None,
-}
-
 fn usage(message: &str) -> Failure {
     Failure::Usage(anyhow::anyhow!("{message}"))
 }
@@ -208,10 +202,10 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         looping,
         ..
     } = args;
-    if *looping && matches!(publish, Publish::None) {
+    if *looping && !publish.any() {
         return Err(usage("--loop needs --publish ros2, iceoryx2 or both"));
     }
-    if clock.is_some() && !matches!(publish, Publish::Ros2 | Publish::Both) {
+    if clock.is_some() && !publish.ros2 {
         return Err(usage("--clock needs --publish ros2 or both"));
     }
     if clock.is_some_and(|hz| !(hz.is_finite() && hz > 0.0 && hz <= 10_000.0)) {
@@ -224,7 +218,7 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
             "--start-offset must be a non-negative number of seconds",
         ));
     }
-    if *publish_inputs && !matches!(publish, Publish::Ros2 | Publish::Both) {
+    if *publish_inputs && !publish.ros2 {
         return Err(usage("--publish-inputs needs --publish ros2 or both"));
     }
     if rate.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
@@ -238,8 +232,7 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         delay: std::time::Duration::from_secs_f64(*delay),
         passthrough: !no_passthrough,
         progress: true,
-        iceoryx2: matches!(publish, Publish::Iceoryx2 | Publish::Both),
-        ros2: matches!(publish, Publish::Ros2 | Publish::Both),
+        publish: *publish,
         publish_inputs: *publish_inputs,
         output: compression.writer_options()?,
         start_offset: std::time::Duration::from_secs_f64(*start_offset),

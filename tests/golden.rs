@@ -1,4 +1,4 @@
-//! Every case of `../shared/golden/cases.json` (SPEC's float64 test vectors) must pass.
+//! Every case of `tests/golden/cases.json` (SPEC's float64 test vectors) must pass.
 //!
 //! Every value is compared, those at pixels beyond a lens's fold too: the file follows
 //! SPEC §2's fold-edge rule.
@@ -14,7 +14,7 @@ use kpe_node::msgs::sensor_msgs::{CameraInfo, RegionOfInterest};
 use serde_json::Value;
 
 fn golden_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/golden/cases.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/cases.json")
 }
 
 fn f64s(v: &Value) -> Vec<f64> {
@@ -85,7 +85,8 @@ fn params(p: &Value) -> EncodingParams {
 
 #[test]
 fn golden_cases() {
-    let text = std::fs::read_to_string(golden_path()).expect("golden file at ../shared/golden");
+    let text =
+        std::fs::read_to_string(golden_path()).expect("golden file at tests/golden/cases.json");
     let doc: Value = serde_json::from_str(&text).expect("golden JSON");
     let cases = doc["cases"].as_array().expect("cases");
     assert!(cases.len() >= 13);

@@ -68,7 +68,7 @@ fn readme_table_is_the_tables() {
 
 /// SPEC section 5's parameter block: `(name, default text)` of each line with a default.
 fn spec_defaults() -> Vec<(String, String)> {
-    let spec = std::fs::read_to_string(repo("../shared/SPEC.md")).expect("../shared/SPEC.md");
+    let spec = std::fs::read_to_string(repo("docs/spec.md")).expect("docs/spec.md");
     let block = spec
         .split("Parameters (ROS 2 names")
         .nth(1)

@@ -325,7 +325,7 @@ fn node_serves_a_fast_dds_peer_with_ros2_type_and_topic_names() {
 fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
     // ros2 param on rmw_cyclonedds_cpp puts a 16-byte header before the request; on
     // rmw_fastrtps_cpp the identity rides in inline QoS. The node answers the layout its
-    // RMW_IMPLEMENTATION names (vendor/ros2-client/KPE_PATCHES.md).
+    // RMW_IMPLEMENTATION names (vendor/patches/ros2-client/KPE_PATCHES.md).
     let n = kpe_node::config::PARAMETERS.len().to_string();
     for layout in ["enhanced", "cyclone"] {
         let (ok, out) = in_netns("node_params.sh", &[("LAYOUT", layout), ("N", n.as_str())]);

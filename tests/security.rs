@@ -15,6 +15,7 @@ fn script(name: &str) -> PathBuf {
 
 /// `bash -c CMD` inside the namespace, with `env`: `(exit code, stdout, stderr)`.
 fn in_netns(cmd: &str, env: &[(&str, &str)]) -> (i32, String, String) {
+    common::require_debian_packages(common::NETNS_PACKAGES, "the private network namespace");
     let out = Command::new("bash")
         .arg(script("netns.sh"))
         .args(["bash", "-c", cmd])
@@ -187,7 +188,7 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
 fn secured_link_down_for_5_s_repairs_every_frame() {
     // Secured Cyclone 0.10 -> secured node (reliable inputs) -> secured Cyclone 0.10, with
     // all UDP dropped for 5 s mid-stream: the frames sent during the outage are repaired
-    // after it. Before RustDDS patch 12 no frame came after the outage: Cyclone's repairs
+    // after it. Before RustDDS patch 0009 no frame came after the outage: Cyclone's repairs
     // are DATA_FRAGs whose payloads it encrypts one by one, and each was refused.
     let py10 = common::cyclone_010_python();
     let dir = common::temp_dir("security_link_down");

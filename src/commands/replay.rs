@@ -13,19 +13,13 @@ use serde::Serialize;
 
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs};
-use crate::io::mcap::{
-    BackgroundWriter, InputLog, QosProfile, ReadOutcome, Ros2McapWriter, WriterOptions,
-};
-use crate::io::ros2::graph::output_qos;
-use crate::io::ros2::replay_publisher::{Ros2Replay, Ros2ReplayCounters};
-use crate::io::wiring::{self, Topics};
-use crate::io::{McapOutput, OutputError, Outputs};
+use crate::io::mcap::{InputLog, ReadOutcome, WriterOptions};
+use crate::io::sink::SinkReport;
+use crate::io::wiring::{self, ReplayPlan, Topics, Transports};
+use crate::io::{OutputError, Outputs};
 use crate::msgs::RosMessage;
-use crate::msgs::foxglove_msgs::ImageAnnotations;
-use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::ShmCounters;
 use crate::pipeline::{Counters, Pipeline};
 
 /// How to pace and what to write.
@@ -36,11 +30,9 @@ pub struct ReplayOptions {
     pub delay: Duration,
     pub passthrough: bool,
     pub progress: bool,
-    /// Also publish every frame to shared memory (`--publish iceoryx2|both`).
-    pub iceoryx2: bool,
-    /// Also publish every frame over ROS 2 (`--publish ros2|both`).
-    pub ros2: bool,
-    /// With `ros2`: republish the input messages too (`--publish-inputs`).
+    /// Where else every frame goes (`--publish ros2,iceoryx2`).
+    pub publish: Transports,
+    /// With ROS 2: republish the input messages too (`--publish-inputs`).
     pub publish_inputs: bool,
     /// The output file's chunk compression (`--compression`, `--compression-level`).
     pub output: WriterOptions,
@@ -84,10 +76,10 @@ pub struct ReplaySummary {
     pub rois_per_second: f64,
     pub stopped_early: Option<String>,
     pub last_problem: Option<String>,
-    /// Shared-memory counters, when frames were published there.
-    pub iceoryx2: Option<ShmCounters>,
-    /// ROS 2 counters, when frames were published there.
-    pub ros2: Option<Ros2ReplayCounters>,
+    /// Each output's name and counters.
+    pub outputs: Vec<(&'static str, SinkReport)>,
+    /// What each output says of itself in the summary.
+    pub output_lines: Vec<String>,
     /// Every topic of the input with its type (the channels seen while reading).
     pub topics: BTreeMap<String, String>,
 }
@@ -157,24 +149,8 @@ impl ReplaySummary {
         if let Some(s) = &self.stopped_early {
             println!("input ended early: {s}");
         }
-        if let Some(c) = &self.ros2 {
-            println!(
-                "ros2: {} encodings published, {} input messages republished, {} not republished{}",
-                c.encodings_published,
-                c.inputs_published,
-                c.inputs_skipped,
-                if c.clock_published > 0 {
-                    format!(", {} /clock messages", c.clock_published)
-                } else {
-                    String::new()
-                }
-            );
-        }
-        if let Some(c) = &self.iceoryx2 {
-            println!(
-                "iceoryx2: {} frames sent, {} loan failures, {} send failures",
-                c.frames_sent, c.loan_failures, c.send_failures
-            );
+        for line in &self.output_lines {
+            println!("{line}");
         }
     }
 }
@@ -202,70 +178,22 @@ fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Re
     Ok(())
 }
 
-/// The replay's outputs, and its ROS 2 node for republished inputs.
+/// The replay's outputs, as `opts` asks for them.
 fn open_outputs(
     log: &InputLog,
     out: Option<&Path>,
     params: &Parameters,
     ros: &RosArgs,
     opts: &ReplayOptions,
-    topics: &Topics,
-) -> Result<(Outputs, Option<Ros2Replay>), Failure> {
-    let mut outputs = Outputs::default();
-    outputs.shm = wiring::shm_publisher(params, opts.iceoryx2).map_err(anyhow::Error::from)?;
-    if let Some(p) = out {
-        let mut writer = BackgroundWriter::spawn(Ros2McapWriter::create_with(p, &opts.output)?)?;
-        let channel = writer.add_channel(
-            &topics.output,
-            RoiEncodingArray::TYPE_NAME,
-            QosProfile::RELIABLE_10,
-        )?;
-        let annotations = if params.annotations_enabled {
-            Some(writer.add_channel(
-                &topics.annotations,
-                ImageAnnotations::TYPE_NAME,
-                QosProfile::RELIABLE_10,
-            )?)
-        } else {
-            None
-        };
-        outputs.mcap = Some(McapOutput {
-            writer,
-            channel,
-            annotations,
-        });
-    }
-    let mut replay = None;
-    if opts.ros2 {
-        let qos = output_qos(params.qos_output_history, params.qos_output_depth);
-        let (mut r, output) =
-            Ros2Replay::new(ros, &topics.output, qos).map_err(anyhow::Error::from)?;
-        if opts.publish_inputs {
-            declare_inputs(log, &mut r);
-        }
-        if opts.clock_hz.is_some() {
-            r.enable_clock(ros).map_err(anyhow::Error::from)?;
-        }
-        outputs.ros2 = Some(output);
-        replay = Some(r);
-    }
-    Ok((outputs, replay))
-}
-
-/// Publishers for every channel, declared before the first message (and before `--delay`),
-/// from a pass over the log (its summary is not trusted as input).
-fn declare_inputs(log: &InputLog, r: &mut Ros2Replay) {
-    let mut seen = BTreeSet::new();
-    for file in &log.files {
-        let Ok(messages) = file.messages(log.max_record_bytes) else {
-            continue;
-        };
-        for m in messages.map_while(Result::ok) {
-            if seen.insert(m.channel.id) {
-                r.declare_input(&m.channel);
-            }
-        }
-    }
+) -> Result<Outputs, Failure> {
+    let plan = ReplayPlan {
+        file: out.map(|p| (p, &opts.output)),
+        passthrough: opts.passthrough,
+        transports: opts.publish,
+        publish_inputs: opts.publish_inputs,
+        clock: opts.clock_hz.is_some(),
+    };
+    Ok(wiring::replay_outputs(log, &plan, params, ros).map_err(anyhow::Error::from)?)
 }
 
 fn progress_bar(opts: &ReplayOptions, log: &InputLog) -> Result<ProgressBar, Failure> {
@@ -350,32 +278,6 @@ impl Pacer {
     }
 }
 
-/// Input channels copied to the output file, by input channel id.
-#[derive(Default)]
-struct Passthrough {
-    on: bool,
-    ids: BTreeMap<u16, u16>,
-}
-
-impl Passthrough {
-    fn write(&mut self, outputs: &mut Outputs, m: &mcap::Message<'_>) -> Result<(), Failure> {
-        let Some(out) = outputs.mcap.as_mut().filter(|_| self.on) else {
-            return Ok(());
-        };
-        let id = match self.ids.get(&m.channel.id) {
-            Some(id) => *id,
-            None => {
-                let id = out.writer.copy_channel(&m.channel)?;
-                self.ids.insert(m.channel.id, id);
-                id
-            }
-        };
-        out.writer
-            .write_with_sequence(id, m.sequence, m.log_time, m.publish_time, &m.data)?;
-        Ok(())
-    }
-}
-
 /// One message of the log into the pipeline, by its (remapped) topic.
 fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
     let topic = &m.channel.topic;
@@ -388,18 +290,13 @@ fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
     }
 }
 
-/// How long `replay --publish ros2|both` stays after its last message.
-const ROS2_LINGER: Duration = Duration::from_secs(1);
-
 /// One replay's moving parts, message by message.
 struct Playback<'a> {
     opts: &'a ReplayOptions,
     topics: Topics,
     pipeline: Pipeline,
     outputs: Outputs,
-    ros2: Option<Ros2Replay>,
     pacer: Pacer,
-    passthrough: Passthrough,
     progress: ProgressBar,
     checked: BTreeSet<u16>,
     seen_topics: BTreeMap<String, String>,
@@ -419,16 +316,9 @@ impl Playback<'_> {
         if self.checked.insert(m.channel.id) {
             self.check(&m.channel)?;
         }
-        let ros2 = &mut self.ros2;
-        self.pacer.wait_for(m.log_time, |t| {
-            if let Some(r) = ros2.as_mut() {
-                r.publish_clock(t);
-            }
-        });
-        self.passthrough.write(&mut self.outputs, m)?;
-        if let Some(r) = self.ros2.as_mut().filter(|_| self.opts.publish_inputs) {
-            r.publish_input(&m.channel, &m.data);
-        }
+        let outputs = &mut self.outputs;
+        self.pacer.wait_for(m.log_time, |t| outputs.clock_tick(t));
+        self.outputs.pass_input(m)?;
         feed(&mut self.pipeline, &self.topics, m);
         self.outputs.emit(&mut self.pipeline, |_| {})?;
         self.consumed += m.data.len() as u64;
@@ -463,10 +353,7 @@ impl Playback<'_> {
         if !self.opts.looping() || self.opts.stop_requested() {
             return Ok(false);
         }
-        if let Some(file) = self.outputs.mcap.take() {
-            file.writer.finish().map_err(OutputError::from)?;
-        }
-        self.passthrough.on = false;
+        self.outputs.end_pass()?;
         self.pipeline.restart();
         self.pacer.restart();
         self.first_log_time = None;
@@ -484,18 +371,13 @@ pub fn replay_log(
 ) -> Result<ReplaySummary, Failure> {
     let topics = Topics::new(params, ros);
     let pipeline = wiring::pipeline(params).map_err(Failure::usage)?;
-    let (outputs, ros2) = open_outputs(log, out, params, ros, opts, &topics)?;
+    let outputs = open_outputs(log, out, params, ros, opts)?;
     let mut play = Playback {
         opts,
         topics,
         pipeline,
         outputs,
-        ros2,
         pacer: Pacer::new(opts),
-        passthrough: Passthrough {
-            on: opts.passthrough,
-            ..Passthrough::default()
-        },
         progress: progress_bar(opts, log)?,
         checked: BTreeSet::new(),
         seen_topics: BTreeMap::new(),
@@ -509,13 +391,8 @@ pub fn replay_log(
             break outcome;
         }
     };
-    if play.ros2.is_some() {
-        // Reliable subscribers may still be repairing the last samples (a lost datagram is
-        // resent on their acknack); leaving at once would drop them with the participant.
-        std::thread::sleep(ROS2_LINGER);
-    }
     play.progress.finish_and_clear();
-    let mut summary = summarise(outcome, start, play.pipeline, play.outputs, play.ros2)?;
+    let mut summary = summarise(outcome, start, play.pipeline, play.outputs)?;
     summary.topics = play.seen_topics;
     Ok(summary)
 }
@@ -526,14 +403,12 @@ fn summarise(
     start: Instant,
     pipeline: Pipeline,
     outputs: Outputs,
-    ros2: Option<Ros2Replay>,
 ) -> Result<ReplaySummary, OutputError> {
     let last_problem = outputs
         .problem()
         .or_else(|| pipeline.last_problem.clone())
         .map(|p| p.to_string());
-    let iceoryx2 = outputs.shm.as_ref().map(|s| s.counters.clone());
-    let published = outputs.ros2.as_ref().map(|r| r.published);
+    let (reports, output_lines) = (outputs.reports(), outputs.summary_lines());
     outputs.finish()?;
     let seconds = start.elapsed().as_secs_f64();
     let counters = pipeline.counters().clone();
@@ -544,11 +419,8 @@ fn summarise(
         seconds,
         stopped_early: outcome.stopped_early,
         last_problem,
-        iceoryx2,
-        ros2: ros2.map(|r| Ros2ReplayCounters {
-            encodings_published: published.unwrap_or(0),
-            ..r.counters
-        }),
+        outputs: reports,
+        output_lines,
         topics: BTreeMap::new(),
     })
 }

@@ -8,8 +8,7 @@ pub mod mcap;
 pub mod outputs;
 #[cfg(feature = "ros2")]
 pub mod ros2;
+pub mod sink;
 pub mod wiring;
 
-#[cfg(feature = "mcap")]
-pub use outputs::McapOutput;
 pub use outputs::{OutputError, Outputs};

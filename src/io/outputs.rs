@@ -1,33 +1,18 @@
-//! `Outputs`: where encoded frames go (an MCAP file, a ROS 2 publisher, shared memory, each
-//! optional), and the one loop every front end uses to send each ready frame to all of them.
+//! `Outputs`: the sinks of a run (built by `wiring` from the parameters), and the one loop
+//! every front end uses to send each ready frame to all of them.
 //!
-//! A frame is encoded once: into the shared-memory sample when that output is on (the
-//! other outputs then read the sample itself), else into the pipeline's own blocks; and it
-//! is written once as CDR for the outputs that take messages.
+//! A frame is encoded once: into the in-place sink's memory when there is one (the shared
+//! memory sample; the other sinks then read that sample itself), else into the pipeline's
+//! own blocks; and it is written once as CDR, when some sink takes messages.
 
 use thiserror::Error;
 
-#[cfg(feature = "iceoryx2")]
-use crate::io::iceoryx2::ShmPublisher;
 #[cfg(feature = "mcap")]
-use crate::io::mcap::{BackgroundWriter, WriterError};
-#[cfg(feature = "ros2")]
-use crate::io::ros2::RosOutput;
+use super::sink::InputMessage;
+use super::sink::{Sink, SinkReport};
 #[cfg(feature = "mcap")]
-use crate::msgs::{encode_into, foxglove_msgs::ImageAnnotations};
-#[cfg(feature = "mcap")]
-use crate::pipeline::annotations_into;
+use crate::io::mcap::WriterError;
 use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem};
-
-/// The output MCAP file and the channel the encodings go to.
-#[cfg(feature = "mcap")]
-pub struct McapOutput {
-    /// On its own thread: chunk compression runs on the second core.
-    pub writer: BackgroundWriter,
-    pub channel: u16,
-    /// The channel of Foxglove annotations, when `annotations.enabled`.
-    pub annotations: Option<u16>,
-}
 
 /// Why a frame could not be written (a full disk, say): this ends the run.
 #[derive(Debug, Error)]
@@ -40,77 +25,20 @@ pub enum OutputError {
 /// Every output of a run; `Outputs::default()` has none.
 #[derive(Default)]
 pub struct Outputs {
-    #[cfg(feature = "iceoryx2")]
-    pub shm: Option<ShmPublisher>,
-    #[cfg(feature = "mcap")]
-    pub mcap: Option<McapOutput>,
-    #[cfg(feature = "ros2")]
-    pub ros2: Option<RosOutput>,
+    sinks: Vec<Box<dyn Sink>>,
     cdr: Vec<u8>,
-    #[cfg(feature = "mcap")]
-    notes: Annotations,
-}
-
-/// Reused buffers of the annotations channel (written to MCAP files only).
-#[cfg(feature = "mcap")]
-#[derive(Default)]
-struct Annotations {
-    message: ImageAnnotations,
-    cdr: Vec<u8>,
-}
-
-/// The outputs that take a frame as a ROS message.
-struct MessageOutputs<'a> {
-    #[cfg(feature = "mcap")]
-    mcap: Option<&'a mut McapOutput>,
-    #[cfg(feature = "ros2")]
-    ros2: Option<&'a mut RosOutput>,
-    cdr: &'a mut Vec<u8>,
-    #[cfg(feature = "mcap")]
-    notes: &'a mut Annotations,
-}
-
-impl MessageOutputs<'_> {
-    fn wanted(&self) -> bool {
-        #[cfg(feature = "mcap")]
-        if self.mcap.is_some() {
-            return true;
-        }
-        #[cfg(feature = "ros2")]
-        if self.ros2.is_some() {
-            return true;
-        }
-        false
-    }
-
-    fn write(&mut self, frame: &EncodedFrame, view: BlockView<'_>) -> Result<(), OutputError> {
-        if !self.wanted() {
-            return Ok(());
-        }
-        frame.write_cdr_with(view, self.cdr);
-        #[cfg(feature = "mcap")]
-        if let Some(m) = self.mcap.as_deref_mut() {
-            m.writer
-                .write(m.channel, frame.log_time, frame.log_time, self.cdr)?;
-            if let Some(channel) = m.annotations {
-                let n = &mut *self.notes;
-                annotations_into(frame, &view, &mut n.message);
-                // Plain structs of numbers and strings: encoding cannot fail.
-                if encode_into(&n.message, &mut n.cdr).is_ok() {
-                    m.writer
-                        .write(channel, frame.log_time, frame.log_time, &n.cdr)?;
-                }
-            }
-        }
-        #[cfg(feature = "ros2")]
-        if let Some(r) = self.ros2.as_deref_mut() {
-            r.publish(self.cdr);
-        }
-        Ok(())
-    }
 }
 
 impl Outputs {
+    pub fn push(&mut self, sink: Box<dyn Sink>) {
+        self.sinks.push(sink);
+    }
+
+    /// Whether an output of this name is in the run.
+    pub fn has(&self, name: &str) -> bool {
+        self.sinks.iter().any(|s| s.name() == name)
+    }
+
     /// Encodes every frame the pipeline has ready, sends it to each output, and calls `each`
     /// with it. A frame that fails to encode is counted by the pipeline and skipped; the
     /// first write error stops. Returns the frames emitted.
@@ -119,51 +47,94 @@ impl Outputs {
         pipeline: &mut Pipeline,
         mut each: impl FnMut(&EncodedFrame),
     ) -> Result<u64, OutputError> {
-        let mut messages = MessageOutputs {
-            #[cfg(feature = "mcap")]
-            mcap: self.mcap.as_mut(),
-            #[cfg(feature = "ros2")]
-            ros2: self.ros2.as_mut(),
-            cdr: &mut self.cdr,
-            #[cfg(feature = "mcap")]
-            notes: &mut self.notes,
-        };
+        let Outputs { sinks, cdr } = self;
+        let wants_cdr = sinks.iter().any(|s| s.wants_cdr());
+        let in_place = sinks.iter_mut().position(|s| s.in_place().is_some());
         let mut emitted = 0;
         while pipeline.prepare_next().is_some() {
             let mut written = Ok(());
+            let (before, rest) = sinks.split_at_mut(in_place.unwrap_or(0));
+            let (own, after) = match in_place {
+                Some(_) => match rest.split_first_mut() {
+                    Some((own, after)) => (Some(own), after),
+                    None => (None, rest),
+                },
+                None => (None, rest),
+            };
             let mut send = |frame: &EncodedFrame, view: BlockView<'_>| {
-                written = messages.write(frame, view);
+                if wants_cdr {
+                    frame.write_cdr_with(view, cdr);
+                }
+                written = before
+                    .iter_mut()
+                    .chain(after.iter_mut())
+                    .try_for_each(|s| s.write(frame, &view, cdr));
                 each(frame);
             };
-            #[cfg(feature = "iceoryx2")]
-            let encoded = match self.shm.as_mut() {
-                Some(p) => p.publish_prepared(pipeline, &mut send).is_ok(),
+            let encoded = match own.and_then(|s| s.in_place()) {
+                Some(sink) => sink.encode_and_send(pipeline, &mut send).is_ok(),
                 None => encode_owned(pipeline, &mut send),
             };
-            #[cfg(not(feature = "iceoryx2"))]
-            let encoded = encode_owned(pipeline, &mut send);
             written?;
             emitted += u64::from(encoded);
         }
         Ok(emitted)
     }
 
-    /// The last problem of an output (shared memory's), if any.
-    pub fn problem(&self) -> Option<Problem> {
-        #[cfg(feature = "iceoryx2")]
-        if let Some(p) = self.shm.as_ref().and_then(|s| s.last_problem.clone()) {
-            return Some(Problem::SharedMemory(p));
-        }
-        None
+    /// An input message of a replayed log, to every sink that passes inputs on.
+    #[cfg(feature = "mcap")]
+    pub fn pass_input(&mut self, message: &InputMessage<'_>) -> Result<(), OutputError> {
+        self.sinks
+            .iter_mut()
+            .try_for_each(|s| s.pass_input(message))
     }
 
-    /// Closes the MCAP file, writing its summary.
+    /// A tick of the replayed log's clock.
+    pub fn clock_tick(&mut self, ns: u64) {
+        self.sinks.iter_mut().for_each(|s| s.clock_tick(ns));
+    }
+
+    /// The end of one pass of `replay --loop`.
+    pub fn end_pass(&mut self) -> Result<(), OutputError> {
+        self.sinks.iter_mut().try_for_each(|s| s.end_pass())
+    }
+
+    /// The last problem of an output, if any.
+    pub fn problem(&self) -> Option<Problem> {
+        self.sinks.iter().find_map(|s| s.problem())
+    }
+
+    /// Each output's name and report, in the order they were added.
+    pub fn reports(&self) -> Vec<(&'static str, SinkReport)> {
+        self.sinks.iter().map(|s| (s.name(), s.report())).collect()
+    }
+
+    /// The counter `counter` of the output `sink` (0 when either is absent).
+    pub fn counter(&self, sink: &str, counter: &str) -> u64 {
+        self.sinks
+            .iter()
+            .filter(|s| s.name() == sink)
+            .flat_map(|s| s.report().counters)
+            .find(|c| c.name == counter)
+            .map_or(0, |c| c.value)
+    }
+
+    /// The lines a summary prints for the outputs.
+    pub fn summary_lines(&self) -> Vec<String> {
+        self.sinks.iter().filter_map(|s| s.summary_line()).collect()
+    }
+
+    /// Finishes every output (a file writes its summary); the first error is returned, after
+    /// all have been finished.
     pub fn finish(self) -> Result<(), OutputError> {
-        #[cfg(feature = "mcap")]
-        if let Some(m) = self.mcap {
-            m.writer.finish()?;
+        let mut first = Ok(());
+        for sink in self.sinks {
+            let done = sink.finish();
+            if first.is_ok() {
+                first = done;
+            }
         }
-        Ok(())
+        first
     }
 }
 

@@ -62,12 +62,3 @@ impl Counters {
         ]
     }
 }
-
-/// Counters of the shared-memory output (kept here so diagnostics need no iceoryx2).
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
-pub struct ShmCounters {
-    pub frames_sent: u64,
-    pub loan_failures: u64,
-    pub send_failures: u64,
-    pub dead_nodes_cleaned: u64,
-}

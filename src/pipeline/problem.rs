@@ -1,5 +1,5 @@
 //! `Problem`: why a frame, an input or an output did not go as it should. The pipeline and
-//! the shared-memory publisher both report through it; diagnostics, rosout and the replay
+//! the outputs both report through it; diagnostics, rosout and the replay
 //! summary show its one-line text.
 
 use thiserror::Error;
@@ -48,17 +48,11 @@ pub enum Problem {
     /// An encoder refused a buffer the pipeline sized: a bug, reported rather than panicked.
     #[error("internal: {0}")]
     Internal(String),
-    #[error("shared memory: {0}")]
-    SharedMemory(ShmProblem),
-}
-
-/// What went wrong with one shared-memory sample (the frame still reached other outputs).
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-pub enum ShmProblem {
-    #[error("loan of {bytes} bytes: {reason}")]
-    Loan { bytes: usize, reason: String },
-    #[error("sample layout: {0}")]
-    Layout(String),
-    #[error("send: {0}")]
-    Send(String),
+    /// An output's own trouble with a frame (the frame still reached the other outputs);
+    /// `output` names it as users know it ("shared memory").
+    #[error("{output}: {reason}")]
+    Output {
+        output: &'static str,
+        reason: String,
+    },
 }

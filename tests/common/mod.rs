@@ -2,6 +2,9 @@
 
 #![allow(dead_code)]
 
+mod system_packages;
+pub use system_packages::*;
+
 use std::io::Write;
 use std::os::fd::AsRawFd;
 use std::path::PathBuf;
@@ -242,6 +245,13 @@ fn provision_venv() -> PathBuf {
     );
     let _ = std::fs::remove_file(&stamp);
     if !python.exists() {
+        if !Command::new("python3")
+            .args(["-c", "import venv, ensurepip"])
+            .status()
+            .is_ok_and(|s| s.success())
+        {
+            require_debian_packages(VENV_PACKAGES, "the Python peers' venv");
+        }
         run_setup(Command::new("python3").args(["-m", "venv"]).arg(&dir));
     }
     run_setup(
@@ -355,6 +365,7 @@ impl Drop for TempDir {
 
 /// The 0.10 Python binding on Debian's Cyclone DDS 0.10, made once into target/tmp.
 pub fn cyclone_010_python() -> String {
+    require_debian_packages(CYCLONE_010_PACKAGES, "the Cyclone DDS 0.10 peer");
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python-cyclonedds-0.10");
     let out = Command::new("bash")
         .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/cyclone010_venv.sh"))
@@ -372,6 +383,7 @@ pub fn cyclone_010_python() -> String {
 /// Runs `tests/scripts/NAME` inside the private network namespace (`netns.sh`) with the
 /// node's binary as `KPE`, the peers' Python as `PY`, and `env`: `(success, stdout + stderr)`.
 pub fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
+    require_debian_packages(NETNS_PACKAGES, "the private network namespace");
     let scripts = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/scripts");
     let out = Command::new("bash")
         .arg(scripts.join("netns.sh"))
@@ -393,6 +405,7 @@ pub fn in_netns(name: &str, env: &[(&str, &str)]) -> (bool, String) {
 /// The Fast DDS peer (tests/peers/fastdds_peer.cpp) built with g++ against Debian's
 /// libfastrtps-dev (Fast DDS 2.9), into target/tmp.
 pub fn fastdds_peer() -> String {
+    require_debian_packages(FASTDDS_PACKAGES, "the Fast DDS peer");
     let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/peers/fastdds_peer.cpp");
     let bin = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fastdds_peer");
     let out = Command::new("g++")

@@ -10,7 +10,7 @@
 # - SECURE=1: SROS2, Enforce, governance asking for authentication and encryption; the peers
 #   are Cyclone 0.10 (PY is their Python) and the node takes its inputs reliably, so what the
 #   outage took is repaired after it. Cyclone repairs a protected sample in DATA_FRAGs whose
-#   payloads it encrypts fragment by fragment (RustDDS patch 12).
+#   payloads it encrypts fragment by fragment (RustDDS patch 0009).
 # Env: KPE, PY; SECURE, OUTAGE, FRAMES, DIR (logs and keystore; a new folder if unset).
 # Run inside netns.sh.
 set -u

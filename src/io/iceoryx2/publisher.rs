@@ -11,7 +11,9 @@ use thiserror::Error;
 
 use super::frame_layout::{FrameLayout, KpeFrameHeader, write_records};
 use crate::config::Parameters;
-use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline, ShmCounters, ShmProblem};
+use crate::io::outputs::OutputError;
+use crate::io::sink::{InPlaceSink, Sink, SinkCounter, SinkReport};
+use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline, Problem};
 
 /// Slices start this big and double (`AllocationStrategy::PowerOfTwo`) when a frame needs more.
 const INITIAL_SLICE_LEN: usize = 64 * 1024;
@@ -62,6 +64,26 @@ pub enum ShmError {
     Receive(#[source] iceoryx2::port::ReceiveError),
     #[error("a received frame does not match its header: {0}")]
     BadFrame(#[source] super::LayoutError),
+}
+
+/// Counters of the shared-memory output.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ShmCounters {
+    pub frames_sent: u64,
+    pub loan_failures: u64,
+    pub send_failures: u64,
+    pub dead_nodes_cleaned: u64,
+}
+
+/// What went wrong with one shared-memory sample (the frame still reached other outputs).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ShmProblem {
+    #[error("loan of {bytes} bytes: {reason}")]
+    Loan { bytes: usize, reason: String },
+    #[error("sample layout: {0}")]
+    Layout(String),
+    #[error("send: {0}")]
+    Send(String),
 }
 
 /// What happened to one frame on the shared-memory side.
@@ -248,5 +270,63 @@ impl ShmPublisher {
     /// Frames sent so far (the next frame's `sequence`).
     pub fn sequence(&self) -> u64 {
         self.sequence
+    }
+}
+
+impl InPlaceSink for ShmPublisher {
+    fn encode_and_send(
+        &mut self,
+        pipeline: &mut Pipeline,
+        send: &mut dyn FnMut(&EncodedFrame, BlockView<'_>),
+    ) -> Result<(), EncodeError> {
+        self.publish_prepared(pipeline, send).map(|_| ())
+    }
+}
+
+impl Sink for ShmPublisher {
+    fn name(&self) -> &'static str {
+        "iceoryx2"
+    }
+
+    /// Consumers read the sample's blocks, not messages.
+    fn wants_cdr(&self) -> bool {
+        false
+    }
+
+    /// Never called: the frame was sent from `encode_and_send`.
+    fn write(&mut self, _: &EncodedFrame, _: &BlockView<'_>, _: &[u8]) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    fn in_place(&mut self) -> Option<&mut dyn InPlaceSink> {
+        Some(self)
+    }
+
+    fn report(&self) -> SinkReport {
+        let c = &self.counters;
+        SinkReport {
+            counters: vec![
+                SinkCounter::new("frames_sent", "iceoryx2 frames sent", c.frames_sent),
+                SinkCounter::new("loan_failures", "iceoryx2 loan failures", c.loan_failures),
+                SinkCounter::new("send_failures", "iceoryx2 send failures", c.send_failures),
+            ],
+            warning: (c.loan_failures + c.send_failures > 0)
+                .then_some("some frames did not reach shared memory"),
+        }
+    }
+
+    fn problem(&self) -> Option<Problem> {
+        self.last_problem.as_ref().map(|p| Problem::Output {
+            output: "shared memory",
+            reason: p.to_string(),
+        })
+    }
+
+    fn summary_line(&self) -> Option<String> {
+        let c = &self.counters;
+        Some(format!(
+            "iceoryx2: {} frames sent, {} loan failures, {} send failures",
+            c.frames_sent, c.loan_failures, c.send_failures
+        ))
     }
 }

@@ -209,6 +209,24 @@ impl InputLog {
         self.files.iter().map(|f| f.len).sum()
     }
 
+    /// Every channel that carries a readable message, once each, in order of first use
+    /// (a pass over the messages: a log's summary is not trusted as input).
+    pub fn channels(&self) -> Vec<std::sync::Arc<mcap::Channel<'_>>> {
+        let mut seen = std::collections::BTreeSet::new();
+        let mut out = Vec::new();
+        for file in &self.files {
+            let Ok(messages) = file.messages(self.max_record_bytes) else {
+                continue;
+            };
+            for m in messages.map_while(Result::ok) {
+                if seen.insert(m.channel.id) {
+                    out.push(m.channel);
+                }
+            }
+        }
+        out
+    }
+
     /// Calls `f` for every readable message of every file, in file order. Stops early
     /// (reporting why) at the first unreadable record, or when `f` fails.
     pub fn for_each_message<E>(

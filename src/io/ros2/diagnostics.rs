@@ -4,9 +4,10 @@
 
 use std::time::Duration;
 
+use crate::io::sink::SinkReport;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::std_msgs::Header;
-use crate::pipeline::{Counters, Problem, ShmCounters};
+use crate::pipeline::{Counters, Problem};
 
 /// Inputs silent for this long make the input status WARN (ERROR after 4x).
 pub const STALE_AFTER: Duration = Duration::from_secs(3);
@@ -15,12 +16,8 @@ pub const STALE_AFTER: Duration = Duration::from_secs(3);
 #[derive(Debug, Clone, Copy)]
 pub struct Snapshot<'a> {
     pub counters: &'a Counters,
-    pub shm: Option<&'a ShmCounters>,
-    pub ros2_published: u64,
-    /// Frames DDS refused at once (each subscriber lost them).
-    pub ros2_refused: u64,
-    /// Frames the output replaced before a slow subscriber acknowledged them.
-    pub ros2_replaced: u64,
+    /// Each output's name and report (`Outputs::reports`).
+    pub outputs: &'a [(&'static str, SinkReport)],
     /// Input messages their publishers sent that never arrived.
     pub inputs_lost: u64,
     pub last_problem: Option<&'a Problem>,
@@ -257,31 +254,23 @@ fn encoding_status(
     status(level, "encoding", node, message, values)
 }
 
-/// What reached each output.
+/// What reached each output: each sink's counters as it labels them, WARN when one says
+/// frames did not reach it.
 fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
     let mut values = vec![
-        kv("ros2 frames published", now.ros2_published),
-        kv("ros2 frames refused by DDS", now.ros2_refused),
-        kv("ros2 frames replaced unacknowledged", now.ros2_replaced),
         kv("security", now.security),
         kv(
             "DDS fragmented samples refused",
-            super::graph::refused_fragmented_samples(),
+            super::patched_dds::refused_fragmented_samples(),
         ),
     ];
     let mut level = DiagnosticStatus::OK;
     let mut message = "ok".to_string();
-    if now.ros2_refused > 0 {
-        level = DiagnosticStatus::WARN;
-        message = "some frames did not reach ROS 2".into();
-    }
-    if let Some(s) = now.shm {
-        values.push(kv("iceoryx2 frames sent", s.frames_sent));
-        values.push(kv("iceoryx2 loan failures", s.loan_failures));
-        values.push(kv("iceoryx2 send failures", s.send_failures));
-        if s.loan_failures + s.send_failures > 0 {
+    for (_, report) in now.outputs {
+        values.extend(report.counters.iter().map(|c| kv(c.label, c.value)));
+        if let Some(warning) = report.warning {
             level = DiagnosticStatus::WARN;
-            message = "some frames did not reach shared memory".into();
+            message = warning.to_string();
         }
     }
     status(level, "outputs", node, message, values)
@@ -291,13 +280,10 @@ fn output_status(node: &str, now: &Snapshot<'_>) -> DiagnosticStatus {
 mod tests {
     use super::*;
 
-    fn snap<'a>(c: &'a Counters, published: u64, problem: Option<&'a Problem>) -> Snapshot<'a> {
+    fn snap<'a>(c: &'a Counters, problem: Option<&'a Problem>) -> Snapshot<'a> {
         Snapshot {
             counters: c,
-            shm: None,
-            ros2_published: published,
-            ros2_refused: 0,
-            ros2_replaced: 0,
+            outputs: &[],
             inputs_lost: 0,
             last_problem: problem,
             clock: "wall",
@@ -315,7 +301,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &snap(&c, 0, None),
+            &snap(&c, None),
         );
         assert_eq!(r.status[0].name, "kpe_encoder: inputs");
         assert_eq!(r.status[0].level, DiagnosticStatus::WARN);
@@ -331,7 +317,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &snap(&c, 28, Some(&Problem::Internal("K is zero".into()))),
+            &snap(&c, Some(&Problem::Internal("K is zero".into()))),
         );
         assert_eq!(r.status[0].level, DiagnosticStatus::OK);
         assert_eq!(r.status[1].level, DiagnosticStatus::ERROR);
@@ -356,7 +342,7 @@ mod tests {
             "kpe_encoder",
             Header::default(),
             Duration::from_secs(1),
-            &snap(&c, 28, None),
+            &snap(&c, None),
         );
         assert_eq!(r.status[0].level, DiagnosticStatus::ERROR);
         assert_eq!(r.status[1].level, DiagnosticStatus::OK);
@@ -365,7 +351,7 @@ mod tests {
     fn an_inactive_node_says_so_instead_of_warning() {
         let mut d = DiagnosticsState::default();
         let c = Counters::default();
-        let mut s = snap(&c, 0, None);
+        let mut s = snap(&c, None);
         s.active = false;
         s.lifecycle = Some(Managed {
             state: "inactive",

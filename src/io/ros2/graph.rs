@@ -11,6 +11,7 @@ use ros2_client::{
 use serde::Serialize;
 use thiserror::Error;
 
+use super::patched_dds::with_max_samples;
 use super::security::{self, Security, SecurityError};
 use crate::config::{NODE_NAME, OutputHistory, QosInput, RosArgs};
 
@@ -84,17 +85,8 @@ pub fn output_qos(history: OutputHistory, depth: u32) -> QosProfile {
     };
     match history {
         OutputHistory::KeepLast => profile.history(History::KeepLast { depth }),
-        OutputHistory::KeepAll => QosProfile {
-            max_samples: Some(depth),
-            ..profile.history(History::KeepAll)
-        },
+        OutputHistory::KeepAll => with_max_samples(profile.history(History::KeepAll), depth),
     }
-}
-
-/// Frames `publisher` replaced before every reader had acknowledged them (a slow or
-/// unreachable subscriber's loss; the vendored RustDDS patch).
-pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
-    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged(publisher.guid())
 }
 
 /// `ROS_DOMAIN_ID`, default 0.
@@ -121,19 +113,6 @@ pub fn service_mapping() -> ServiceMapping {
         Ok("rmw_cyclonedds_cpp") => ServiceMapping::Cyclone,
         _ => ServiceMapping::Enhanced,
     }
-}
-
-/// Bounds what DDS fragments may make the process reserve: a fragmented sample may
-/// declare at most `max_message_bytes` (`limits.max_message_bytes`), and all incomplete
-/// ones share a budget of four such samples (the vendored RustDDS patch, issue 16).
-pub fn bound_fragmented_samples(max_message_bytes: u64) {
-    let n = usize::try_from(max_message_bytes).unwrap_or(usize::MAX);
-    ros2_client::dds::rustdds::fragment_limits::set_max_sample_bytes(n);
-}
-
-/// Fragmented DDS samples refused so far for their declared size or the shared budget.
-pub fn refused_fragmented_samples() -> u64 {
-    ros2_client::dds::rustdds::fragment_limits::refused_samples()
 }
 
 /// A ROS 2 topic name, absolute or relative to the node's namespace.

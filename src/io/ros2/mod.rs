@@ -6,6 +6,7 @@ pub mod graph;
 pub mod lifecycle_machine;
 mod lifecycle_services;
 pub mod node;
+pub mod patched_dds;
 mod raw_cdr;
 #[cfg(feature = "mcap")]
 pub mod record;

@@ -19,13 +19,10 @@ use thiserror::Error;
 
 use super::diagnostics;
 use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
-use super::graph::{
-    GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, bound_fragmented_samples, input_qos,
-    output_qos, service_mapping,
-};
+use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos, service_mapping};
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
-use super::ros_output::RosOutput;
+use super::patched_dds::{self, bound_fragmented_samples};
 use super::ros_params;
 use super::runtime::{Shutdown, block_on};
 use super::sequence_gaps::SequenceGaps;
@@ -101,9 +98,10 @@ type SharedSlot = Arc<Mutex<ParamSlot>>;
 /// Node options declaring every parameter, with the services' checks and start-up refusals.
 fn parameter_options(params: &Parameters, slot: &SharedSlot) -> NodeOptions {
     // The parameter services answer in the layout of the peers' RMW, as the lifecycle ones.
-    let mut options = NodeOptions::new()
-        .start_parameter_services(true)
-        .parameter_service_mapping(service_mapping());
+    let mut options = patched_dds::parameter_services_in(
+        NodeOptions::new().start_parameter_services(true),
+        service_mapping(),
+    );
     for (name, value) in ros_params::declared(params) {
         options = options.declare_parameter(name, value);
     }
@@ -227,12 +225,7 @@ enum Exit {
 
 impl NodeState {
     fn new(graph: &mut RosGraph, params: &Parameters, topics: &Topics) -> Result<Self, NodeError> {
-        let mut outputs = Outputs::default();
-        outputs.shm = wiring::shm_publisher(params, params.transport_iceoryx2)?;
-        if params.transport_ros2 {
-            let qos = output_qos(params.qos_output_history, params.qos_output_depth);
-            outputs.ros2 = Some(RosOutput::new(graph, &topics.output, qos)?);
-        }
+        let outputs = wiring::node_outputs(graph, params, topics)?;
         Ok(Self {
             pipeline: wiring::pipeline(params)?,
             outputs,
@@ -426,10 +419,7 @@ impl NodeState {
             period,
             &Snapshot {
                 counters: self.pipeline.counters(),
-                shm: self.outputs.shm.as_ref().map(|s| &s.counters),
-                ros2_published: self.outputs.ros2.as_ref().map_or(0, |r| r.published),
-                ros2_refused: self.outputs.ros2.as_ref().map_or(0, |r| r.refused),
-                ros2_replaced: self.outputs.ros2.as_ref().map_or(0, RosOutput::replaced),
+                outputs: &self.outputs.reports(),
                 inputs_lost: self.lost_in_transit(),
                 last_problem: problem.as_ref(),
                 clock: &clock,
@@ -477,7 +467,7 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
     let inputs = Inputs::new(&mut graph, &shell.topics, &params)?;
     let mut state = NodeState::new(&mut graph, &params, &shell.topics)?;
     state.active = true;
-    let shm = if state.outputs.shm.is_some() {
+    let shm = if state.outputs.has("iceoryx2") {
         "and iceoryx2"
     } else {
         ""
@@ -645,11 +635,8 @@ async fn shut_down(graph: &RosGraph, state: &mut NodeState) -> Result<(), NodeEr
     let msg = format!("shutting down after {} frames", c.frames_out);
     log(graph, state.report_clock().0, RosLogLevel::Info, &msg);
     tokio::time::sleep(SHUTDOWN_LINGER).await;
-    let (published, refused, replaced) = state
-        .outputs
-        .ros2
-        .as_ref()
-        .map_or((0, 0, 0), |r| (r.published, r.refused, r.replaced()));
+    let ros2 = |counter| state.outputs.counter("ros2", counter);
+    let (published, refused, replaced) = (ros2("published"), ros2("refused"), ros2("replaced"));
     eprintln!(
         "kpe_node: {} frames in, {} encoded, {} published, {} refused by DDS; \
          {} input messages lost in transit, {} frames replaced unacknowledged",

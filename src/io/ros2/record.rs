@@ -196,7 +196,7 @@ async fn record_async(
     opts: &RecordOptions,
 ) -> Result<RecordSummary, RecordError> {
     let topics = topics_to_record(params, ros, &opts.topics)?;
-    super::graph::bound_fragmented_samples(params.max_message_bytes);
+    super::patched_dds::bound_fragmented_samples(params.max_message_bytes);
     let mut graph = RosGraph::new(ros, "kpe_record", NodeOptions::new())?;
     // 64 KiB chunks: if the recorder is killed, the file is readable up to the last one.
     let mut writer = Ros2McapWriter::create_with(

@@ -1,8 +1,10 @@
-//! The ROS 2 side of `kpe_node replay --publish ros2|both`: a node whose output publisher
-//! joins the replay's `Outputs`, and, with `--publish-inputs`, the log's own messages on
-//! their topics (as `ros2 bag play` does), bytes as recorded.
+//! The ROS 2 side of `kpe_node replay --publish ros2`, as one sink of the replay's
+//! `Outputs`: a node with the encodings' publisher, and, with `--publish-inputs`, the log's
+//! own messages on their topics (as `ros2 bag play` does), bytes as recorded; with
+//! `--clock`, `/clock` at log time.
 
 use std::collections::BTreeMap;
+use std::time::Duration;
 
 use ros2_client::{NodeOptions, Publisher, QosProfile};
 
@@ -10,14 +12,21 @@ use super::graph::{GraphError, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;
 use super::ros_output::RosOutput;
 use crate::config::{NODE_NAME, RosArgs};
+use crate::io::outputs::OutputError;
+use crate::io::sink::{InputMessage, Sink, SinkCounter, SinkReport};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::{RosMessage, encode_into};
+use crate::pipeline::{BlockView, EncodedFrame};
+
+/// How long the replay's node stays after its last message: reliable subscribers may still
+/// be repairing the last samples (a lost datagram is resent on their acknack), and leaving
+/// at once would drop them with the participant.
+const LINGER: Duration = Duration::from_secs(1);
 
 /// Input messages republished (or not: not CDR, or no publisher could be made).
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Ros2ReplayCounters {
-    pub encodings_published: u64,
     pub inputs_published: u64,
     pub inputs_skipped: u64,
     pub clock_published: u64,
@@ -35,6 +44,17 @@ pub struct Ros2Replay {
     clock: Option<Publisher<RawCdr>>,
     clock_cdr: Vec<u8>,
     pub counters: Ros2ReplayCounters,
+    output: RosOutput,
+    publish_inputs: bool,
+}
+
+/// What the replay's ROS 2 side publishes besides the encodings.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReplayPublishing {
+    /// `--publish-inputs`: the log's own messages.
+    pub inputs: bool,
+    /// `--clock`: `/clock` at log time.
+    pub clock: bool,
 }
 
 fn is_cdr_le(bytes: &[u8]) -> bool {
@@ -42,27 +62,39 @@ fn is_cdr_le(bytes: &[u8]) -> bool {
 }
 
 impl Ros2Replay {
-    /// The node, and the encodings' publisher on `output_topic` for the replay's outputs.
+    /// The node with the encodings' publisher on `output_topic`, and the input publishers
+    /// of every channel of `channels` when inputs are republished (declared before the first
+    /// message, so that subscribers have matched them by then).
     pub fn new(
         ros: &RosArgs,
         output_topic: &str,
         output_qos: QosProfile,
-    ) -> Result<(Self, RosOutput), GraphError> {
+        publishing: ReplayPublishing,
+        channels: &[std::sync::Arc<mcap::Channel<'_>>],
+    ) -> Result<Self, GraphError> {
         let mut graph = RosGraph::new(ros, NODE_NAME, NodeOptions::new())?;
         let output = RosOutput::new(&mut graph, output_topic, output_qos.clone())?;
-        let replay = Self {
+        let mut replay = Self {
             graph,
             input_qos: output_qos,
             inputs: BTreeMap::new(),
             clock: None,
             clock_cdr: Vec::new(),
             counters: Ros2ReplayCounters::default(),
+            output,
+            publish_inputs: publishing.inputs,
         };
-        Ok((replay, output))
+        if publishing.inputs {
+            channels.iter().for_each(|c| replay.declare_input(c));
+        }
+        if publishing.clock {
+            replay.enable_clock(ros)?;
+        }
+        Ok(replay)
     }
 
     /// Publishes `/clock` (`rosgraph_msgs/msg/Clock`, best effort, as ROS 2's clock QoS).
-    pub fn enable_clock(&mut self, ros: &RosArgs) -> Result<(), GraphError> {
+    fn enable_clock(&mut self, ros: &RosArgs) -> Result<(), GraphError> {
         let topic = ros.remap("/clock");
         self.clock = Some(
             self.graph
@@ -89,7 +121,7 @@ impl Ros2Replay {
     }
 
     /// A publisher for a log channel (`None` when it is not CDR or has no usable type).
-    pub fn declare_input(&mut self, channel: &mcap::Channel<'_>) {
+    fn declare_input(&mut self, channel: &mcap::Channel<'_>) {
         let (graph, qos) = (&mut self.graph, &self.input_qos);
         self.inputs.entry(channel.id).or_insert_with(|| {
             if channel.message_encoding != "cdr" {
@@ -114,5 +146,68 @@ impl Ros2Replay {
         if p.publish(RawCdr::from_encapsulated(cdr)).is_ok() {
             self.counters.inputs_published += 1;
         }
+    }
+}
+
+impl Sink for Ros2Replay {
+    fn name(&self) -> &'static str {
+        "ros2"
+    }
+
+    fn write(
+        &mut self,
+        _: &EncodedFrame,
+        _: &BlockView<'_>,
+        cdr: &[u8],
+    ) -> Result<(), OutputError> {
+        self.output.publish(cdr);
+        Ok(())
+    }
+
+    fn pass_input(&mut self, m: &InputMessage<'_>) -> Result<(), OutputError> {
+        if self.publish_inputs {
+            self.publish_input(&m.channel, &m.data);
+        }
+        Ok(())
+    }
+
+    fn clock_tick(&mut self, ns: u64) {
+        self.publish_clock(ns);
+    }
+
+    fn report(&self) -> SinkReport {
+        let mut report = self.output.report();
+        let c = &self.counters;
+        report.counters.extend([
+            SinkCounter::new(
+                "inputs_published",
+                "ros2 inputs republished",
+                c.inputs_published,
+            ),
+            SinkCounter::new(
+                "inputs_skipped",
+                "ros2 inputs not republished",
+                c.inputs_skipped,
+            ),
+            SinkCounter::new("clock_published", "ros2 clock messages", c.clock_published),
+        ]);
+        report
+    }
+
+    fn summary_line(&self) -> Option<String> {
+        let c = &self.counters;
+        let clock = match c.clock_published {
+            0 => String::new(),
+            n => format!(", {n} /clock messages"),
+        };
+        Some(format!(
+            "ros2: {} encodings published, {} input messages republished, {} not republished{clock}",
+            self.output.published, c.inputs_published, c.inputs_skipped
+        ))
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), OutputError> {
+        std::thread::sleep(LINGER);
+        Ok(())
     }
 }

@@ -3,10 +3,14 @@
 
 use ros2_client::{Publisher, QosProfile};
 
-use super::graph::{GraphError, RosGraph, replaced_unacknowledged};
+use super::graph::{GraphError, RosGraph};
+use super::patched_dds::replaced_unacknowledged;
 use super::raw_cdr::RawCdr;
+use crate::io::outputs::OutputError;
+use crate::io::sink::{Sink, SinkCounter, SinkReport};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
+use crate::pipeline::{BlockView, EncodedFrame};
 
 pub struct RosOutput {
     publisher: Publisher<RawCdr>,
@@ -39,5 +43,48 @@ impl RosOutput {
     /// Frames replaced in the writer before some subscriber had acknowledged them.
     pub fn replaced(&self) -> u64 {
         replaced_unacknowledged(&self.publisher)
+    }
+}
+
+impl RosOutput {
+    /// The counters as diagnostics label them.
+    fn counters(&self) -> Vec<SinkCounter> {
+        vec![
+            SinkCounter::new("published", "ros2 frames published", self.published),
+            SinkCounter::new("refused", "ros2 frames refused by DDS", self.refused),
+            SinkCounter::new(
+                "replaced",
+                "ros2 frames replaced unacknowledged",
+                self.replaced(),
+            ),
+        ]
+    }
+
+    /// This output's report (the node's and the replay's sink share it).
+    pub fn report(&self) -> SinkReport {
+        SinkReport {
+            counters: self.counters(),
+            warning: (self.refused > 0).then_some("some frames did not reach ROS 2"),
+        }
+    }
+}
+
+impl Sink for RosOutput {
+    fn name(&self) -> &'static str {
+        "ros2"
+    }
+
+    fn write(
+        &mut self,
+        _: &EncodedFrame,
+        _: &BlockView<'_>,
+        cdr: &[u8],
+    ) -> Result<(), OutputError> {
+        self.publish(cdr);
+        Ok(())
+    }
+
+    fn report(&self) -> SinkReport {
+        RosOutput::report(self)
     }
 }

@@ -1,0 +1,39 @@
+//! Every API that exists only in the patched RustDDS and ros2-client (`vendor/patches/`), in
+//! one place: if a patch is merged upstream under another name, or dropped, this file is
+//! the one to change, and the rest of the project keeps its own names.
+
+use ros2_client::{NodeOptions, Publisher, QosProfile, ServiceMapping};
+use serde::Serialize;
+
+/// Frames `publisher` replaced before every reader had acknowledged them (a slow or
+/// unreachable subscriber's loss; RustDDS patch 0007).
+pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
+    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged(publisher.guid())
+}
+
+/// Bounds what DDS fragments may make the process reserve: a fragmented sample may
+/// declare at most `max_message_bytes`, and all incomplete ones share a budget of four such
+/// samples (RustDDS patch 0001).
+pub fn bound_fragmented_samples(max_message_bytes: u64) {
+    let n = usize::try_from(max_message_bytes).unwrap_or(usize::MAX);
+    ros2_client::dds::rustdds::fragment_limits::set_max_sample_bytes(n);
+}
+
+/// Fragmented DDS samples refused so far for their declared size or the shared budget.
+pub fn refused_fragmented_samples() -> u64 {
+    ros2_client::dds::rustdds::fragment_limits::refused_samples()
+}
+
+/// `profile` with RESOURCE_LIMITS `max_samples` (ros2-client patch 0003).
+pub fn with_max_samples(profile: QosProfile, max_samples: usize) -> QosProfile {
+    QosProfile {
+        max_samples: Some(max_samples),
+        ..profile
+    }
+}
+
+/// `options` whose parameter services answer in `mapping`'s wire layout (ros2-client
+/// patch 0002).
+pub fn parameter_services_in(options: NodeOptions, mapping: ServiceMapping) -> NodeOptions {
+    options.parameter_service_mapping(mapping)
+}
