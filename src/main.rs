@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use kpe_node::commands::{self, Failure};
 use kpe_node::config::{self, RosArgs};
+use kpe_node::io::shutdown::Shutdown;
 use kpe_node::io::wiring::Transports;
 use kpe_node::synth::{SynthCamera, SynthOptions};
 
@@ -239,21 +240,14 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         topics: topics.clone(),
         clock_hz: *clock,
         loop_until: match looping {
-            true => Some(stop_flag()?),
+            true => Some(
+                Shutdown::on_signals()
+                    .map_err(|e| Failure::Runtime(anyhow::anyhow!("signal handler: {e}")))?,
+            ),
             false => None,
         },
     };
     commands::replay::run(input, out, &p, ros, &opts)
-}
-
-/// A flag SIGINT and SIGTERM set (instead of ending the process), for `replay --loop`.
-fn stop_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Failure> {
-    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, flag.clone())
-            .map_err(|e| Failure::Runtime(anyhow::anyhow!("signal handler: {e}")))?;
-    }
-    Ok(flag)
 }
 
 fn record(

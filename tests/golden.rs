@@ -80,6 +80,7 @@ fn params(p: &Value) -> EncodingParams {
         },
         dense,
         camconv_scale: p["camconv_scale"].as_f64().expect("scale"),
+        ..EncodingParams::default()
     }
 }
 

@@ -1,11 +1,11 @@
 //! The AVX2 and portable builds of the hot loops (sparse batch, dense, crops) run side by
-//! side in this one process on the same inputs and agree bit for bit. A single test, so the
-//! process-wide switch (`encoding::simd::use_portable_only`) cannot affect another.
+//! side in this one process on the same inputs and agree bit for bit. The instruction set
+//! is a value the encoders are given (`EncodingParams::isa`, `CropScratch::for_isa`), so
+//! the two runs cannot affect each other or another test.
 
-use kpe_node::encoding::simd;
 use kpe_node::encoding::{
     Border, CropScratch, CropSource, DenseEncoder, DenseLayout, DenseShape, EncodingKind,
-    EncodingParams, Interpolation, SparsePoints, encode_sparse_batch,
+    EncodingParams, Interpolation, Isa, SparsePoints, encode_sparse_batch,
 };
 use kpe_node::geometry::{CameraModel, LensMode, PixelBox};
 use kpe_node::msgs::sensor_msgs::{CameraInfo, Image};
@@ -93,13 +93,9 @@ fn bits(v: &[f32]) -> Vec<u32> {
 }
 
 /// Runs `f` with the AVX2 build, then the portable one; both outputs.
-fn both<T>(mut f: impl FnMut() -> T) -> (T, T) {
-    simd::use_portable_only(false);
-    let fast = f();
-    simd::use_portable_only(true);
-    let portable = f();
-    simd::use_portable_only(false);
-    (fast, portable)
+fn both<T>(mut f: impl FnMut(Isa) -> T) -> (T, T) {
+    let fast = f(Isa::avx2().unwrap_or(Isa::PORTABLE));
+    (fast, f(Isa::PORTABLE))
 }
 
 fn sparse_parity(name: &str, model: &CameraModel, compared: &mut usize) {
@@ -116,7 +112,8 @@ fn sparse_parity(name: &str, model: &CameraModel, compared: &mut usize) {
             num_frequencies: l,
             ..EncodingParams::default()
         };
-        let (a, b) = both(|| {
+        let (a, b) = both(|isa| {
+            let params = EncodingParams { isa, ..params };
             let mut angles = vec![0.0f32; 10 * bs.len()];
             let mut sparse = vec![0.0f32; params.sparse_len() * bs.len()];
             encode_sparse_batch(model, &bs, &params, &mut angles, &mut sparse).expect("sizes");
@@ -151,7 +148,8 @@ fn dense_parity(name: &str, model: &CameraModel, compared: &mut usize) {
             ..EncodingParams::default()
         };
         for b in &bs {
-            let (x, y) = both(|| {
+            let (x, y) = both(|isa| {
+                let params = EncodingParams { isa, ..params };
                 let mut out = vec![0.0f32; params.dense_len()];
                 DenseEncoder::new()
                     .encode(model, b, &params, &mut out)
@@ -219,9 +217,9 @@ fn crop_parity(compared: &mut usize) {
                 ];
                 let borders = [Border::Replicate, Border::Constant(113)];
                 for (border, filter) in borders.into_iter().flat_map(|b| filters.map(|f| (b, f))) {
-                    let (x, y) = both(|| {
+                    let (x, y) = both(|isa| {
                         let mut out = vec![0u8; src.crop_len(&shape)];
-                        let mut scratch = CropScratch::default();
+                        let mut scratch = CropScratch::for_isa(isa);
                         src.crop_with(&b, &shape, filter, border, &mut out, &mut scratch)
                             .expect("crop");
                         out
@@ -242,7 +240,7 @@ fn crop_parity(compared: &mut usize) {
 fn avx2_and_portable_builds_agree_bit_for_bit() {
     #[cfg(target_arch = "x86_64")]
     assert!(
-        std::arch::is_x86_feature_detected!("avx2"),
+        Isa::avx2().is_some(),
         "this machine has no AVX2: the comparison would be portable against portable"
     );
     let mut compared = 0;

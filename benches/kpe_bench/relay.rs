@@ -55,7 +55,7 @@ pub fn run(from: &str, to: &str, reply: &Reply, ros: &RosArgs) -> Result<(), Nod
         let canned = canned_reply(reply.rois, reply.dense);
         let mut cdr = Vec::new();
         let mut stream = std::pin::pin!(sub.async_stream());
-        let mut shutdown = Shutdown::new()?;
+        let mut shutdown = Shutdown::on_signals()?;
         loop {
             tokio::select! {
                 Some(r) = stream.next() => {

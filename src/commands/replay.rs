@@ -3,8 +3,6 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
@@ -14,6 +12,7 @@ use serde::Serialize;
 use super::{CmdResult, Failure};
 use crate::config::{Parameters, RosArgs};
 use crate::io::mcap::{InputLog, ReadOutcome, WriterOptions};
+use crate::io::shutdown::Shutdown;
 use crate::io::sink::SinkReport;
 use crate::io::wiring::{self, ReplayPlan, Topics, Transports};
 use crate::io::{OutputError, Outputs};
@@ -42,8 +41,8 @@ pub struct ReplayOptions {
     pub topics: Vec<String>,
     /// With `ros2`: publish `/clock` at log time, this many times per second (`--clock`).
     pub clock_hz: Option<f64>,
-    /// `--loop`: play again from the start until this flag is set (by SIGINT or SIGTERM).
-    pub loop_until: Option<Arc<AtomicBool>>,
+    /// `--loop`: play again from the start until a stop is requested (SIGINT, SIGTERM).
+    pub loop_until: Option<Shutdown>,
 }
 
 impl ReplayOptions {
@@ -53,9 +52,7 @@ impl ReplayOptions {
 
     /// With `--loop`: a signal came, so the current pass ends now.
     fn stop_requested(&self) -> bool {
-        self.loop_until
-            .as_ref()
-            .is_some_and(|s| s.load(Ordering::Relaxed))
+        self.loop_until.as_ref().is_some_and(Shutdown::is_requested)
     }
 
     /// Whether `m` is played: on a selected topic, and not before the start offset from

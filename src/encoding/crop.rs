@@ -19,6 +19,7 @@ use resample::ResampleScratch;
 use rows_first::{RowCache, rows_first_pays};
 
 use super::dense::sample;
+use super::simd::Isa;
 use super::{DenseShape, OutputLenError};
 use crate::geometry::PixelBox;
 use crate::msgs::sensor_msgs::Image;
@@ -204,34 +205,14 @@ impl<'a> CropSource<'a> {
             }
             .into());
         }
-        #[cfg(target_arch = "x86_64")]
-        if super::simd::avx2() {
-            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
-            unsafe { self.crop_avx2(b, shape, filter, border, out, scratch) };
-            return Ok(());
-        }
-        self.crop_impl(b, shape, filter, border, out, scratch);
+        crop_for(scratch.isa, self, b, shape, filter, border, out, scratch);
         Ok(())
     }
 
-    /// The same code compiled for AVX2 (bit-identical: no fused multiply-adds).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn crop_avx2(
-        &self,
-        b: &PixelBox,
-        shape: &DenseShape,
-        filter: Interpolation,
-        border: Border,
-        out: &mut [u8],
-        scratch: &mut CropScratch,
-    ) {
-        self.crop_impl(b, shape, filter, border, out, scratch)
-    }
-
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn crop_impl(
-        &self,
+        this: &CropSource<'_>,
         b: &PixelBox,
         shape: &DenseShape,
         filter: Interpolation,
@@ -240,8 +221,8 @@ impl<'a> CropSource<'a> {
         scratch: &mut CropScratch,
     ) {
         match filter {
-            Interpolation::Bilinear => self.bilinear(b, shape, border, out, scratch),
-            _ => self.resample(b, shape, filter, border, out, &mut scratch.resample),
+            Interpolation::Bilinear => this.bilinear(b, shape, border, out, scratch),
+            _ => this.resample(b, shape, filter, border, out, &mut scratch.resample),
         }
     }
 
@@ -296,13 +277,14 @@ impl<'a> CropSource<'a> {
             taps,
             row,
             pixel_taps,
+            isa,
             ..
         } = scratch;
         let bpp = self.format.bytes_per_pixel();
         let span = (hi - lo + 1) * self.format.channels();
         // Four spare floats: the vector blend reads four channels from any tap.
         row.resize(span + 4, 0.0);
-        let fast = pixel_taps.build(taps, self.format.channels(), row.len());
+        let fast = pixel_taps.build(taps, self.format.channels(), row.len(), *isa);
         let hm = (self.height - 1) as f64;
         for (i, out_row) in out.chunks_exact_mut(shape.width as usize * bpp).enumerate() {
             let y = sample(
@@ -480,14 +462,41 @@ impl<'a> CropSource<'a> {
     }
 }
 
-/// Reusable scratch space of [`CropSource::crop`].
+super::simd::isa_variants! {
+    /// `CropSource::crop_impl` compiled for `isa`.
+    #[allow(clippy::too_many_arguments, clippy::unused_unit)]
+    fn crop_for(
+        isa: Isa,
+        this: &CropSource<'_>,
+        b: &PixelBox,
+        shape: &DenseShape,
+        filter: Interpolation,
+        border: Border,
+        out: &mut [u8],
+        scratch: &mut CropScratch,
+    ) -> () = CropSource::crop_impl;
+}
+
+/// Reusable scratch space of [`CropSource::crop`], and the instruction set its crops run
+/// with (`Isa::best` by default; `for_isa` to choose).
 #[derive(Debug, Clone, Default)]
 pub struct CropScratch {
+    isa: Isa,
     taps: Vec<Tap>,
     row: Vec<f32>,
     pixel_taps: PixelTaps,
     rows_first: RowCache,
     resample: ResampleScratch,
+}
+
+impl CropScratch {
+    /// Empty scratch whose crops run with `isa`.
+    pub fn for_isa(isa: Isa) -> Self {
+        Self {
+            isa,
+            ..Self::default()
+        }
+    }
 }
 
 /// One bilinear tap along an axis: the two pixels around a coordinate and the weight of the

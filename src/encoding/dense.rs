@@ -77,30 +77,12 @@ impl DenseEncoder {
         params: &EncodingParams,
         out: &mut [f32],
     ) -> Result<EncodeStats, OutputLenError> {
-        #[cfg(target_arch = "x86_64")]
-        if super::simd::avx2() {
-            // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
-            return unsafe { self.encode_avx2(model, b, params, out) };
-        }
-        self.encode_impl(model, b, params, out)
-    }
-
-    /// The same code compiled for AVX2; bit-identical results (no fused multiply-adds).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn encode_avx2(
-        &mut self,
-        model: &CameraModel,
-        b: &PixelBox,
-        params: &EncodingParams,
-        out: &mut [f32],
-    ) -> Result<EncodeStats, OutputLenError> {
-        self.encode_impl(model, b, params, out)
+        dense_for(params.isa, self, model, b, params, out)
     }
 
     #[inline(always)]
     fn encode_impl(
-        &mut self,
+        this: &mut Self,
         model: &CameraModel,
         b: &PixelBox,
         params: &EncodingParams,
@@ -113,10 +95,10 @@ impl DenseEncoder {
             EncodingKind::Ray => false,
         };
         if separable {
-            self.separable(model, b, params, out);
+            this.separable(model, b, params, out);
             Ok(EncodeStats::default())
         } else {
-            Ok(self.pointwise(model, b, params, out))
+            Ok(this.pointwise(model, b, params, out))
         }
     }
 
@@ -310,6 +292,18 @@ impl DenseEncoder {
         }
         stats
     }
+}
+
+super::simd::isa_variants! {
+    /// `DenseEncoder::encode_impl` compiled for `isa`.
+    fn dense_for(
+        isa: Isa,
+        this: &mut DenseEncoder,
+        model: &CameraModel,
+        b: &PixelBox,
+        params: &EncodingParams,
+        out: &mut [f32],
+    ) -> Result<EncodeStats, OutputLenError> = DenseEncoder::encode_impl;
 }
 
 /// Room for `n` elements in `v` in all.

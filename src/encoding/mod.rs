@@ -7,6 +7,7 @@
 mod crop;
 mod dense;
 mod fast_atan;
+mod kernels;
 mod params;
 mod region;
 pub mod second_core;
@@ -22,6 +23,7 @@ pub use params::{
     DenseLayout, DenseShape, EncodingKind, EncodingParams, ParamsError, SparsePoints,
 };
 pub use region::{Aspect, Outside, Region, RegionPolicy};
+pub use simd::Isa;
 pub use sinusoids::{SinCos, ladder};
 pub use sparse::{encode_sparse, encode_sparse_batch};
 pub use tensor::{TensorNorm, TensorWriter, tensor_channels, tensor_code};

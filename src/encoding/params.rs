@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use super::simd::Isa;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum EncodingKind {
     /// Sinusoids of the viewing angles (the paper's method).
@@ -89,6 +91,8 @@ pub struct EncodingParams {
     pub sparse_points: SparsePoints,
     pub dense: DenseShape,
     pub camconv_scale: f64,
+    /// The instruction set the encoders run with (`Isa::best` unless a test says otherwise).
+    pub isa: Isa,
 }
 
 impl Default for EncodingParams {
@@ -99,6 +103,7 @@ impl Default for EncodingParams {
             sparse_points: SparsePoints::CenterCorners,
             dense: DenseShape::default(),
             camconv_scale: 320.0,
+            isa: Isa::best(),
         }
     }
 }

@@ -120,26 +120,19 @@ pub fn encode_sparse_batch(
     angles: &mut [f32],
     sparse: &mut [f32],
 ) -> Result<EncodeStats, OutputLenError> {
-    #[cfg(target_arch = "x86_64")]
-    if super::simd::avx2() {
-        // SAFETY: `simd::avx2()` is true only when the CPU has AVX2.
-        return unsafe { sparse_batch_avx2(model, boxes, params, angles, sparse) };
-    }
-    sparse_batch(model, boxes, params, angles, sparse)
+    sparse_batch_for(params.isa, model, boxes, params, angles, sparse)
 }
 
-/// The same code compiled for AVX2 (wider vectors, same IEEE operations: Rust never fuses
-/// multiply-adds on its own, so results are bit-identical to the portable build).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sparse_batch_avx2(
-    model: &CameraModel,
-    boxes: &[PixelBox],
-    params: &EncodingParams,
-    angles: &mut [f32],
-    sparse: &mut [f32],
-) -> Result<EncodeStats, OutputLenError> {
-    sparse_batch(model, boxes, params, angles, sparse)
+super::simd::isa_variants! {
+    /// `sparse_batch` compiled for `isa`.
+    fn sparse_batch_for(
+        isa: Isa,
+        model: &CameraModel,
+        boxes: &[PixelBox],
+        params: &EncodingParams,
+        angles: &mut [f32],
+        sparse: &mut [f32],
+    ) -> Result<EncodeStats, OutputLenError> = sparse_batch;
 }
 
 #[inline(always)]
@@ -232,10 +225,10 @@ fn sparse_batch_lens(
             a2.copy_from_slice(&[pts.x[p], pts.y[p]]);
             z2.fill(pts.z[p]);
         }
-        if model.is_equidistant() {
-            ray_lanes(&a, &z, &mut q, &mut sin, &mut cos);
-        } else {
+        if model.rays_have_unit_z() {
             pinhole_lanes(&a, &mut q, &mut sin, &mut cos);
+        } else {
+            ray_lanes(&a, &z, &mut q, &mut sin, &mut cos);
         }
         for (a, out) in q
             .chunks_exact(10)

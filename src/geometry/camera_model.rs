@@ -3,7 +3,7 @@
 use glam::DVec3;
 use thiserror::Error;
 
-use super::distortion::{Distortion, Equidistant, RadialTangential};
+use super::lens::{Lens, PointLanes, RayRows};
 use crate::msgs::sensor_msgs::CameraInfo;
 
 /// The published image size of a CameraInfo: `roi` size (or the full size when `roi` is
@@ -83,70 +83,10 @@ impl Ray {
     }
 }
 
-/// Scratch and results of [`CameraModel::rays_row`], reused across rows and frames.
-#[derive(Debug, Clone, Default)]
-pub struct RayRows {
-    /// The guess table's two rows around the current row, blended.
-    blend: Vec<[f64; 2]>,
-    xd: Vec<f64>,
-    yd: Vec<f64>,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
-    pub in_domain: Vec<bool>,
-}
-
-impl RayRows {
-    /// The per-sample lanes of numbers.
-    fn lanes(&mut self) -> [&mut Vec<f64>; 5] {
-        [
-            &mut self.xd,
-            &mut self.yd,
-            &mut self.x,
-            &mut self.y,
-            &mut self.z,
-        ]
-    }
-
-    /// Room for rows of `n` samples, so that later rows of that size do not allocate.
-    pub fn reserve(&mut self, n: usize) {
-        for v in self.lanes() {
-            v.reserve(n.saturating_sub(v.len()));
-        }
-        self.in_domain
-            .reserve(n.saturating_sub(self.in_domain.len()));
-    }
-
-    fn resize(&mut self, n: usize) {
-        for v in self.lanes() {
-            v.resize(n, 0.0);
-        }
-        self.in_domain.resize(n, true);
-    }
-}
-
-/// Finest stride (published pixels) of the table of undistorted points that seeds Newton's
-/// method: close enough that one Newton step reaches ~1e-12, so the vectorised dense path
-/// usually needs just one.
-const MIN_GUESS_STRIDE: f64 = 4.0;
 /// The largest distortion coefficient accepted. Real lenses stay within a few hundred even in
 /// the rational model; fuzzing found that coefficients near 1e280 make every undistortion
 /// crawl through subnormal and overflowing arithmetic (a model took 53 s to build).
 pub const MAX_DISTORTION_COEFFICIENT: f64 = 1e6;
-/// Largest table (16 bytes a node): 4 MiB, about 40 ms to build once per calibration.
-const MAX_GUESS_NODES: f64 = 262_144.0;
-
-/// Caller-owned lanes for [`CameraModel::undistort_points`]: the normalised distorted points
-/// (scratch), the rays and whether each is inside the fold, all of one length.
-pub struct PointLanes<'a> {
-    pub xd: &'a mut [f64],
-    pub yd: &'a mut [f64],
-    pub x: &'a mut [f64],
-    pub y: &'a mut [f64],
-    pub z: &'a mut [f64],
-    pub in_domain: &'a mut [bool],
-}
-
 /// The camera of one CameraInfo, mapping published-image pixels to rays.
 #[derive(Debug, Clone)]
 pub struct CameraModel {
@@ -156,54 +96,8 @@ pub struct CameraModel {
     fy: f64,
     cx: f64,
     cy: f64,
-    distortion: Distortion,
+    lens: Lens,
     distortion_model: String,
-    /// Undistorted points on a grid (radial-tangential lenses only): a Newton start within
-    /// a few digits of the answer, so each solve takes one or two iterations.
-    guess: GuessTable,
-}
-
-#[derive(Debug, Clone, Default)]
-struct GuessTable {
-    stride: f64,
-    cols: usize,
-    rows: usize,
-    /// `(x, y)` per node, NaN where the node is outside the model's domain.
-    points: Vec<[f64; 2]>,
-}
-
-impl GuessTable {
-    /// The cell of `(u, v)` (the nearest one for points outside the table): its top-left
-    /// node and the position inside it, in cell units.
-    #[inline(always)]
-    fn cell(&self, u: f64, v: f64) -> (u32, f64, f64) {
-        let (fu, fv) = (u / self.stride, v / self.stride);
-        let cmax = self.cols.saturating_sub(2) as f64;
-        let rmax = self.rows.saturating_sub(2) as f64;
-        // NaN-safe: `max`/`min` return the number, so a NaN pixel lands on cell 0.
-        let c = fu.floor().max(0.0).min(cmax);
-        let r = fv.floor().max(0.0).min(rmax);
-        // In range: the table has at most MAX_GUESS_NODES nodes.
-        let cols = u32::try_from(self.cols).unwrap_or(u32::MAX);
-        let node = (r as u32).wrapping_mul(cols).wrapping_add(c as u32);
-        (node, fu - c, fv - r)
-    }
-
-    /// The bilinear blend of the cell at `node` at `(a, b)`; NaN when a corner is beyond the
-    /// fold or outside the table.
-    #[inline(always)]
-    fn blend(&self, node: u32, a: f64, b: f64) -> (f64, f64) {
-        let pair = |k: usize| match self.points.get(k..k.saturating_add(2)) {
-            Some([p, q]) => [p[0], p[1], q[0], q[1]],
-            _ => [f64::NAN; 4],
-        };
-        let (top, bottom) = (pair(node as usize), pair(node as usize + self.cols));
-        let lerp = |k: usize| {
-            (1.0 - b) * ((1.0 - a) * top[k] + a * top[k + 2])
-                + b * ((1.0 - a) * bottom[k] + a * bottom[k + 2])
-        };
-        (lerp(0), lerp(1))
-    }
 }
 
 /// `info` with subnormal numbers in K, D, R and P set to zero. No real calibration holds one,
@@ -262,12 +156,11 @@ impl CameraModel {
         }
 
         let use_d = !rectified && lens == LensMode::Auto;
-        let (distortion, distortion_model) = if use_d {
-            Self::distortion(info)?
+        let lens_model = if use_d {
+            Self::validated_lens_model(info)?
         } else {
-            (Distortion::None, String::new())
+            None
         };
-
         let mut model = Self {
             width,
             height,
@@ -275,15 +168,20 @@ impl CameraModel {
             fy: fy / by,
             cx: (cx - f64::from(roi.x_offset)) / bx,
             cy: (cy - f64::from(roi.y_offset)) / by,
-            distortion,
-            distortion_model,
-            guess: GuessTable::default(),
+            lens: Lens::Pinhole,
+            distortion_model: String::new(),
         };
-        model.guess = model.build_guess_table();
+        if let Some(name) = lens_model {
+            let (fx, fy, cx, cy) = (model.fx, model.fy, model.cx, model.cy);
+            let normalise = |u: f64, v: f64| ((u - cx) / fx, (v - cy) / fy);
+            model.lens = Lens::new(name, &info.d, (width, height), normalise);
+            model.distortion_model = name.to_string();
+        }
         Ok(model)
     }
 
-    fn distortion(info: &CameraInfo) -> Result<(Distortion, String), CalibrationError> {
+    /// The distortion model of `info` once its D is checked, `None` for a pinhole camera.
+    fn validated_lens_model(info: &CameraInfo) -> Result<Option<&str>, CalibrationError> {
         let d = &info.d;
         if let Some(index) = d.iter().position(|v| !v.is_finite()) {
             return Err(CalibrationError::NonFiniteDistortion { index });
@@ -318,163 +216,8 @@ impl CameraModel {
                 got: d.len(),
             });
         }
-        if d.iter().all(|v| *v == 0.0) {
-            // All-zero D is a pinhole camera; report it as such.
-            return Ok((Distortion::None, String::new()));
-        }
-        let distortion = match name {
-            "equidistant" | "fisheye" => Distortion::Equidistant(Equidistant::new(d)),
-            _ => Distortion::RadialTangential(RadialTangential::new(d)),
-        };
-        Ok((distortion, name.to_string()))
-    }
-
-    fn build_guess_table(&self) -> GuessTable {
-        let Distortion::RadialTangential(m) = &self.distortion else {
-            return GuessTable::default();
-        };
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let stride = MIN_GUESS_STRIDE.max((w * h / MAX_GUESS_NODES).sqrt().ceil());
-        let cols = (w / stride).ceil() as usize + 1;
-        let rows = (h / stride).ceil() as usize + 1;
-        let mut points = Vec::with_capacity(cols * rows);
-        for r in 0..rows {
-            let mut prev: Option<(f64, f64)> = None;
-            for c in 0..cols {
-                let (xd, yd) = self.normalise(c as f64 * stride, r as f64 * stride);
-                // The neighbour's answer is an excellent start; the solver verifies anyway.
-                let u = m.undistort_from(xd, yd, prev);
-                prev = u.in_domain.then_some((u.ray[0], u.ray[1]));
-                points.push(if u.in_domain {
-                    [u.ray[0], u.ray[1]]
-                } else {
-                    [f64::NAN, f64::NAN]
-                });
-            }
-        }
-        GuessTable {
-            stride,
-            cols,
-            rows,
-            points,
-        }
-    }
-
-    /// Bilinear interpolation in the guess table, when the four nodes around `(u, v)` exist.
-    #[inline(always)]
-    fn guess(&self, u: f64, v: f64) -> Option<(f64, f64)> {
-        let g = &self.guess;
-        let (fu, fv) = (u / g.stride, v / g.stride);
-        let (last_c, last_r) = (g.cols as f64 - 1.0, g.rows as f64 - 1.0);
-        let inside = fu >= 0.0 && fv >= 0.0 && fu < last_c && fv < last_r;
-        let (x, y) = self.guess_clamped(u, v);
-        (inside && x.is_finite() && y.is_finite()).then_some((x, y))
-    }
-
-    /// Bilinear interpolation in the guess table, extrapolated from the nearest cell for
-    /// points outside it: branch-light, for the many-point path, whose verification catches a
-    /// poor start (and a NaN one, from nodes beyond the fold).
-    #[inline(always)]
-    fn guess_clamped(&self, u: f64, v: f64) -> (f64, f64) {
-        let (node, a, b) = self.guess.cell(u, v);
-        self.guess.blend(node, a, b)
-    }
-
-    /// `guess_clamped` for many points: the cells are found in one loop, which vectorises
-    /// (`GuessTable::cell` gives a u32 index, a conversion the vector units have where a
-    /// usize one stays scalar), and blended in a second. Same-process timing on the bench's
-    /// KITTI boxes: 7-8 % off distorted sparse KPE.
-    #[inline(always)]
-    fn guess_lanes(&self, us: &[f64], vs: &[f64], x: &mut [f64], y: &mut [f64]) {
-        const CHUNK: usize = 64;
-        let g = &self.guess;
-        let (mut node, mut a, mut b) = ([0u32; CHUNK], [0.0f64; CHUNK], [0.0f64; CHUNK]);
-        let lanes = us.chunks(CHUNK).zip(vs.chunks(CHUNK));
-        for ((us, vs), (x, y)) in lanes.zip(x.chunks_mut(CHUNK).zip(y.chunks_mut(CHUNK))) {
-            // Three arrays, not one of triples, so that the loop vectorises.
-            let cells = node.iter_mut().zip(a.iter_mut().zip(b.iter_mut()));
-            for ((u, v), (node, (a, b))) in us.iter().zip(vs).zip(cells) {
-                (*node, *a, *b) = g.cell(*u, *v);
-            }
-            let cells = node.iter().zip(a.iter().zip(&b));
-            for ((x, y), (node, (a, b))) in x.iter_mut().zip(y.iter_mut()).zip(cells) {
-                (*x, *y) = g.blend(*node, *a, *b);
-            }
-        }
-    }
-
-    /// Newton starts for a row: the two table rows around `v` are blended once (over the
-    /// columns the row spans), then each pixel interpolates along the blended row. Pixels
-    /// without table support start at their distorted position.
-    #[inline(always)]
-    fn guess_row(&self, us: &[f64], v: f64, rows: &mut RayRows) {
-        let RayRows {
-            xd,
-            yd,
-            x,
-            y,
-            blend,
-            ..
-        } = rows;
-        let g = &self.guess;
-        let inv = 1.0 / g.stride;
-        let fv = v * inv;
-        let r = fv.floor();
-        let b = fv - r;
-        let table_row = |rr: usize| g.points.get(rr * g.cols..(rr + 1) * g.cols);
-        let usable = fv >= 0.0 && (r as usize) + 1 < g.rows;
-        let (Some(top), Some(bottom), true) =
-            (table_row(r as usize), table_row(r as usize + 1), usable)
-        else {
-            x.copy_from_slice(xd);
-            y.copy_from_slice(yd);
-            return;
-        };
-        // Only the columns this row of samples spans (grid rows are sorted by u).
-        let (first, last) = (
-            us.first().copied().unwrap_or(0.0),
-            us.last().copied().unwrap_or(0.0),
-        );
-        let lo = (first.min(last) * inv).floor().max(0.0) as usize;
-        let hi = ((first.max(last) * inv).floor().max(0.0) as usize + 2).min(g.cols);
-        // Room for a whole table row at once: a wider box later must not allocate.
-        blend.clear();
-        blend.reserve(g.cols);
-        if lo < hi {
-            blend.extend(
-                top[lo..hi]
-                    .iter()
-                    .zip(&bottom[lo..hi])
-                    .map(|(t, bo)| [(1.0 - b) * t[0] + b * bo[0], (1.0 - b) * t[1] + b * bo[1]]),
-            );
-        }
-        for ((((u, x), y), xd), yd) in us
-            .iter()
-            .zip(x.iter_mut())
-            .zip(y.iter_mut())
-            .zip(xd.iter())
-            .zip(yd.iter())
-        {
-            let fu = u * inv;
-            let c = fu.floor();
-            let a = fu - c;
-            let node = if fu >= 0.0 && c as usize >= lo {
-                blend.get(c as usize - lo..c as usize - lo + 2)
-            } else {
-                None
-            };
-            let guess = node.map(|n| {
-                (
-                    (1.0 - a) * n[0][0] + a * n[1][0],
-                    (1.0 - a) * n[0][1] + a * n[1][1],
-                )
-            });
-            // A NaN node (outside the model's domain) falls back to the distorted position.
-            (*x, *y) = match guess {
-                Some((gx, gy)) if gx.is_finite() && gy.is_finite() => (gx, gy),
-                _ => (*xd, *yd),
-            };
-        }
+        // All-zero D is a pinhole camera; report it as such.
+        Ok((!d.iter().all(|v| *v == 0.0)).then_some(name))
     }
 
     /// Normalised distorted coordinates of a published-image pixel.
@@ -487,10 +230,7 @@ impl CameraModel {
     #[inline]
     pub fn ray(&self, u: f64, v: f64) -> Ray {
         let (xd, yd) = self.normalise(u, v);
-        let und = match &self.distortion {
-            Distortion::RadialTangential(m) => m.undistort_from(xd, yd, self.guess(u, v)),
-            other => other.undistort(xd, yd),
-        };
+        let und = self.lens.undistort(xd, yd, u, v);
         Ray {
             dir: DVec3::from_array(und.ray),
             in_domain: und.in_domain,
@@ -509,40 +249,7 @@ impl CameraModel {
             *xd = (u - self.cx) * ix;
             *yd = yv;
         }
-        match &self.distortion {
-            Distortion::None => {
-                rows.x.copy_from_slice(&rows.xd);
-                rows.y.copy_from_slice(&rows.yd);
-                rows.z.fill(1.0);
-                rows.in_domain.fill(true);
-                0
-            }
-            Distortion::RadialTangential(m) => {
-                self.guess_row(us, v, rows);
-                rows.z.fill(1.0);
-                let RayRows {
-                    xd,
-                    yd,
-                    x,
-                    y,
-                    in_domain,
-                    ..
-                } = rows;
-                m.undistort_lanes(xd, yd, x, y, in_domain)
-            }
-            Distortion::Equidistant(m) => {
-                let RayRows {
-                    xd,
-                    yd,
-                    x,
-                    y,
-                    z,
-                    in_domain,
-                    ..
-                } = rows;
-                m.undistort_lanes(xd, yd, [x, y, z], in_domain)
-            }
-        }
+        self.lens.undistort_row(us, v, rows)
     }
 
     /// The rays `(x[j], y[j], z[j])` of pixels `(us[j], vs[j])` and whether each is inside
@@ -551,41 +258,27 @@ impl CameraModel {
     /// vectors for a fisheye). `None` for a pinhole camera. Returns the points beyond the fold.
     #[inline(always)]
     pub fn undistort_points(&self, us: &[f64], vs: &[f64], out: PointLanes<'_>) -> Option<u32> {
-        let PointLanes {
-            xd,
-            yd,
-            x,
-            y,
-            z,
-            in_domain,
-        } = out;
-        for (((xd, yd), u), v) in xd.iter_mut().zip(yd.iter_mut()).zip(us).zip(vs) {
+        for (((xd, yd), u), v) in out.xd.iter_mut().zip(out.yd.iter_mut()).zip(us).zip(vs) {
             (*xd, *yd) = self.normalise(*u, *v);
         }
-        match &self.distortion {
-            Distortion::None => None,
-            Distortion::RadialTangential(m) => {
-                self.guess_lanes(us, vs, x, y);
-                Some(m.undistort_lanes(xd, yd, x, y, in_domain))
-            }
-            Distortion::Equidistant(m) => Some(m.undistort_lanes(xd, yd, [x, y, z], in_domain)),
-        }
+        self.lens.undistort_lanes(us, vs, out)
     }
 
     /// True for a lens with a distortion model (radial-tangential or fisheye).
     pub fn is_distorted(&self) -> bool {
-        !matches!(self.distortion, Distortion::None)
+        !self.lens.is_pinhole()
     }
 
-    /// True for a fisheye (`equidistant`) lens.
-    pub fn is_equidistant(&self) -> bool {
-        matches!(self.distortion, Distortion::Equidistant(_))
+    /// True when every ray is `(x, y, 1)` (pinhole and radial-tangential lenses), so angles
+    /// are `atan(x)`, `atan(y)`; a fisheye's rays need `atan2` against `z`.
+    pub fn rays_have_unit_z(&self) -> bool {
+        self.lens.rays_have_unit_z()
     }
 
     /// True when the ray of a pixel depends on `u` through `x` only and on `v` through `y`
     /// only, so dense encodings are separable.
     pub fn is_pinhole(&self) -> bool {
-        matches!(self.distortion, Distortion::None)
+        self.lens.is_pinhole()
     }
 
     /// Published image width in pixels.
@@ -621,8 +314,9 @@ impl CameraModel {
     pub fn distortion_model(&self) -> &str {
         &self.distortion_model
     }
-    pub fn distortion_kind(&self) -> &Distortion {
-        &self.distortion
+    /// The lens, behind its one interface.
+    pub fn lens(&self) -> &Lens {
+        &self.lens
     }
 }
 
@@ -698,10 +392,13 @@ mod guess_tests {
         ]);
         let (us, vs): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
         let (mut x, mut y) = (vec![0.0; us.len()], vec![0.0; us.len()]);
-        m.guess_lanes(&us, &vs, &mut x, &mut y);
+        let Lens::RadialTangential { guess, .. } = m.lens() else {
+            panic!("KITTI's lens is radial-tangential");
+        };
+        guess.guess_lanes(&us, &vs, &mut x, &mut y);
         let mut nan = 0;
         for (j, (u, v)) in pts.iter().enumerate() {
-            let (gx, gy) = m.guess_clamped(*u, *v);
+            let (gx, gy) = guess.guess_clamped(*u, *v);
             assert_eq!(
                 (gx.to_bits(), gy.to_bits()),
                 (x[j].to_bits(), y[j].to_bits()),

@@ -5,12 +5,9 @@
 //! answers `ray(u, v)` for published-image pixels.
 
 mod camera_model;
-mod distortion;
-mod fisheye_lanes;
+pub mod lens;
 mod pixel_box;
 
-pub use camera_model::{
-    CalibrationError, CameraModel, LensMode, PointLanes, Ray, RayRows, published_size,
-};
-pub use distortion::{Distortion, Equidistant, RadialTangential};
+pub use camera_model::{CalibrationError, CameraModel, LensMode, Ray, published_size};
+pub use lens::{Equidistant, Lens, PointLanes, RadialTangential, RayRows};
 pub use pixel_box::{BoxError, PixelBox};

@@ -8,6 +8,7 @@ pub mod mcap;
 pub mod outputs;
 #[cfg(feature = "ros2")]
 pub mod ros2;
+pub mod shutdown;
 pub mod sink;
 pub mod wiring;
 

@@ -115,9 +115,9 @@ impl Pipeline {
             ),
             cache: CameraModelCache::default(),
             dense: DenseEncoder::new(),
-            crop_scratch: CropScratch::default(),
+            crop_scratch: CropScratch::for_isa(config.encoding.isa),
             dense_second: DenseEncoder::new(),
-            crop_scratch_second: CropScratch::default(),
+            crop_scratch_second: CropScratch::for_isa(config.encoding.isa),
             second_core: None,
             tensors: config.crop_tensor.map(TensorWriter::new),
             boxes: Vec::new(),
@@ -163,7 +163,12 @@ impl Pipeline {
                 None
             };
         }
-        self.enc = config.encoding;
+        // The instruction set stays the one chosen when the pipeline was made.
+        self.enc = EncodingParams {
+            isa: self.enc.isa,
+            ..config.encoding
+        };
+        self.config.encoding.isa = self.enc.isa;
         self.reserve_scratch();
         if self.tensors.as_ref().map(TensorWriter::norm) != config.crop_tensor {
             self.tensors = config.crop_tensor.map(TensorWriter::new);

@@ -8,6 +8,9 @@
 //! without FMA and rounded to nearest even, so every path gives the same bytes.
 
 use super::Tap;
+#[cfg(target_arch = "x86_64")]
+use crate::encoding::kernels;
+use crate::encoding::simd::Isa;
 
 /// Per output pixel: the row offsets of its two taps and its weight, repeated over the four
 /// lanes of a pixel.
@@ -19,18 +22,21 @@ pub(super) struct PixelTaps {
     channels: usize,
     /// The row length every tap's 4-float load was checked against.
     row_len: usize,
-    /// The CPU has AVX2 (checked once per crop; std caches the answer).
+    /// The crop's instruction set has AVX2 (set by `build`).
     avx2: bool,
 }
 
 impl PixelTaps {
     /// Expands `taps` for a row of `row_len` floats; false (use the portable pass) without
     /// AVX2, for other channel counts, or if a 4-float load could leave the row.
-    pub(super) fn build(&mut self, taps: &[Tap], channels: usize, row_len: usize) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            self.avx2 = super::super::simd::avx2();
-        }
+    pub(super) fn build(
+        &mut self,
+        taps: &[Tap],
+        channels: usize,
+        row_len: usize,
+        isa: Isa,
+    ) -> bool {
+        self.avx2 = isa.has_avx2();
         if !self.avx2 || !(channels == 3 || channels == 4) || row_len > u32::MAX as usize {
             return false;
         }
@@ -61,54 +67,31 @@ impl PixelTaps {
         }
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: AVX2 is present (checked in `build`); `build` checked every 4-float
-            // load against `row_len` and `row` is no shorter; the lengths of `out` and the
-            // taps agree, checked just above.
-            unsafe { self.blend_avx2(row, out) };
+            // SAFETY: AVX2 is in the crop's `Isa` (checked in `build`); `build` checked every
+            // 4-float load against `row_len`, `row` is no shorter, and the taps' vectors
+            // have one entry (four weights) a pixel and 3 or 4 channels.
+            let done = unsafe {
+                kernels::avx2::blend_pixel_taps(
+                    &self.i0,
+                    &self.i1,
+                    &self.w,
+                    self.channels,
+                    row,
+                    out,
+                )
+            };
+            self.blend_rest(done, row, out);
             true
         }
         #[cfg(not(target_arch = "x86_64"))]
         false
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn blend_avx2(&self, row: &[f32], out: &mut [u8]) {
-        use std::arch::x86_64::*;
-        let (n, ch) = (self.i0.len(), self.channels);
-        let p = row.as_ptr();
-        let mut j = 0;
-        // Four pixels a step; each step stores 16 bytes, the spare ones overwritten next.
-        while j + 4 <= n && j * ch + 16 <= out.len() {
-            // SAFETY: j + 3 < n indexes the taps; every tap's 4-float load is inside `row`
-            // (see `blend`); the 16-byte store ends inside `out` (loop condition).
-            unsafe {
-                let (i0, i1) = (self.i0.as_ptr().add(j), self.i1.as_ptr().add(j));
-                let at = |v: *const u32, k: usize| p.add(*v.add(k) as usize);
-                let a01 = _mm256_loadu2_m128(at(i0, 1), at(i0, 0));
-                let b01 = _mm256_loadu2_m128(at(i1, 1), at(i1, 0));
-                let a23 = _mm256_loadu2_m128(at(i0, 3), at(i0, 2));
-                let b23 = _mm256_loadu2_m128(at(i1, 3), at(i1, 2));
-                let w01 = _mm256_loadu_ps(self.w.as_ptr().add(4 * j));
-                let w23 = _mm256_loadu_ps(self.w.as_ptr().add(4 * j + 8));
-                let v01 = _mm256_add_ps(a01, _mm256_mul_ps(w01, _mm256_sub_ps(b01, a01)));
-                let v23 = _mm256_add_ps(a23, _mm256_mul_ps(w23, _mm256_sub_ps(b23, a23)));
-                // i16 lanes [p0 p2 | p1 p3], bytes [p0 p2 p0 p2 | p1 p3 p1 p3] (4 each).
-                let s16 = _mm256_packs_epi32(_mm256_cvtps_epi32(v01), _mm256_cvtps_epi32(v23));
-                let s8 = _mm256_packus_epi16(s16, s16);
-                let order = _mm256_setr_epi32(0, 4, 1, 5, 0, 0, 0, 0);
-                let mut px = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(s8, order));
-                if ch == 3 {
-                    let drop_4th =
-                        _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
-                    px = _mm_shuffle_epi8(px, drop_4th);
-                }
-                _mm_storeu_si128(out.as_mut_ptr().add(j * ch).cast(), px);
-            }
-            j += 4;
-        }
+    /// The pixels from `start` on, one at a time (the portable twin of the kernel).
+    fn blend_rest(&self, start: usize, row: &[f32], out: &mut [u8]) {
+        let ch = self.channels;
         let pixels = self.i0.iter().zip(&self.i1).zip(self.w.chunks_exact(4));
-        for (px, ((&i0, &i1), w)) in out.chunks_exact_mut(ch).zip(pixels).skip(j) {
+        for (px, ((&i0, &i1), w)) in out.chunks_exact_mut(ch).zip(pixels).skip(start) {
             let (Some(a), Some(b)) = (row.get(i0 as usize..), row.get(i1 as usize..)) else {
                 continue;
             };

@@ -15,6 +15,8 @@
 use super::{CropSource, PixelFormat, Tap, round_bits};
 use crate::encoding::DenseShape;
 use crate::encoding::dense::sample;
+#[cfg(target_arch = "x86_64")]
+use crate::encoding::kernels;
 use crate::geometry::PixelBox;
 
 /// Two source rows already blended along x, tagged with the source row each holds.
@@ -245,26 +247,9 @@ fn gather_scalar<const C: usize>(src: &[u8], taps: &[Tap], dst: &mut [f32]) {
 fn gather_x4<const C: usize>(src: &[u8], taps: &[Tap], x: &XTaps, dst: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     if x.adjacent && src.len() >= x.max_offset + 8 && dst.len() >= x.offset.len() * C + 4 - C {
-        use std::arch::x86_64::*;
-        for (j, (&o, &w)) in x.offset.iter().zip(&x.weight).enumerate() {
-            // SAFETY: the 8-byte load ends inside `src` (o <= max_offset, checked above) and
-            // the 4-float store inside `dst` (j < offset.len(), checked above); SSE2 is part
-            // of the x86-64 baseline.
-            unsafe {
-                let zero = _mm_setzero_si128();
-                let bytes = _mm_loadl_epi64(src.as_ptr().add(o as usize).cast());
-                let words = _mm_unpacklo_epi8(bytes, zero);
-                let a = _mm_cvtepi32_ps(_mm_unpacklo_epi16(words, zero));
-                let b = if C == 3 {
-                    _mm_srli_si128::<6>(words)
-                } else {
-                    _mm_srli_si128::<8>(words)
-                };
-                let b = _mm_cvtepi32_ps(_mm_unpacklo_epi16(b, zero));
-                let v = _mm_add_ps(a, _mm_mul_ps(_mm_set1_ps(w), _mm_sub_ps(b, a)));
-                _mm_storeu_ps(dst.as_mut_ptr().add(j * C), v);
-            }
-        }
+        // SAFETY: every load ends inside `src` (each offset <= max_offset, checked above),
+        // the stores inside `dst` (checked above); offset and weight have one entry a tap.
+        unsafe { kernels::sse2::gather_adjacent::<C>(src, &x.offset, &x.weight, dst) };
         return;
     }
     gather_scalar::<C>(src, taps, dst);
@@ -275,12 +260,7 @@ fn gather_x4<const C: usize>(src: &[u8], taps: &[Tap], x: &XTaps, dst: &mut [f32
 fn prefetch(bytes: Option<&[u8]>) {
     #[cfg(target_arch = "x86_64")]
     if let Some(bytes) = bytes {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        for line in bytes.chunks(64) {
-            // SAFETY: a prefetch of an address inside a live slice; SSE is part of the
-            // x86-64 baseline.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(line.as_ptr().cast()) };
-        }
+        kernels::sse2::prefetch(bytes);
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = bytes;

@@ -340,8 +340,9 @@ impl NodeState {
         }
     }
 
-    /// A lifecycle request while configured: activate, deactivate, cleanup or shutdown.
-    fn on_call(&mut self, lc: &Lifecycle, call: Call) -> Option<Exit> {
+    /// A lifecycle request while configured: activate, deactivate, cleanup or shutdown (a
+    /// stop requested through the node's one `Shutdown`, as a signal would).
+    fn on_call(&mut self, lc: &Lifecycle, call: Call, shutdown: &Shutdown) -> Option<Exit> {
         let (id, edge) = lc.answer(call)?;
         let exit = match edge.goal {
             ACTIVATING => {
@@ -353,7 +354,10 @@ impl NodeState {
                 None
             }
             CLEANINGUP => Some(Exit::Cleanup),
-            _ => Some(Exit::Shutdown),
+            _ => {
+                shutdown.request();
+                None
+            }
         };
         lc.complete(id, edge, Outcome::Success);
         exit
@@ -458,7 +462,7 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
         use_sim_time: params.use_sim_time,
         security: graph.security.to_string(),
     };
-    let mut shutdown = Shutdown::new()?;
+    let mut shutdown = Shutdown::on_signals()?;
     if managed {
         let lc = Lifecycle::new(&mut graph, service_mapping())?;
         log_started(&graph, &shell, "managed, unconfigured");
@@ -524,12 +528,14 @@ async fn run_managed(
     };
     loop {
         let Some((id, edge)) = idle(&mut live, lc).await else {
+            // A signal or a `shutdown` transition: its reply gets time to reach the caller.
+            tokio::time::sleep(SHUTDOWN_LINGER).await;
             return Ok(());
         };
         if edge.goal == SHUTTINGDOWN {
             lc.complete(id, edge, Outcome::Success);
-            tokio::time::sleep(SHUTDOWN_LINGER).await;
-            return Ok(());
+            live.shutdown.request();
+            continue;
         }
         let Some((inputs, mut state)) = configure(graph, shell, lc, id, edge) else {
             continue;
@@ -617,7 +623,8 @@ async fn serve(
             Some(r) = img_stream.next() => state.on_image(r)?,
             Some(r) = clock_stream.next() => state.on_clock(r),
             Some(call) = live.calls.next() => {
-                if let Some(exit) = lc.and_then(|lc| state.on_call(lc, call)) {
+                let shutdown = &*live.shutdown;
+                if let Some(exit) = lc.and_then(|lc| state.on_call(lc, call, shutdown)) {
                     return Ok(exit);
                 }
             },

@@ -239,7 +239,7 @@ async fn write_until_stopped(
     duration: Option<Duration>,
 ) -> Result<(), RecordError> {
     let mut all = subs.streams();
-    let mut shutdown = Shutdown::new()?;
+    let mut shutdown = Shutdown::on_signals()?;
     let deadline = tokio::time::sleep(duration.unwrap_or(Duration::from_secs(u32::MAX.into())));
     let mut deadline: Pin<&mut tokio::time::Sleep> = std::pin::pin!(deadline);
     loop {

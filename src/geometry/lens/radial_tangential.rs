@@ -1,37 +1,22 @@
-//! Lens distortion models and their exact inverses.
-//!
-//! OpenCV's radial-tangential (`plumb_bob`, `rational_polynomial`) and fisheye (`equidistant`)
-//! models map an ideal normalised point to a distorted one. We need the inverse. A fixed number
-//! of fixed-point iterations (what `cv::undistortPoints` does) is not exact for strong
-//! distortion, so we solve with safeguarded Newton iterations to machine precision.
-//!
-//! A strong barrel lens folds over: past some radius the distorted radius shrinks again, and
-//! distorted points beyond the fold's radius have no physical inverse (any "root" a solver finds
-//! there lies on the far, non-physical branch). Each model finds its fold once, at construction,
-//! and points beyond it are mapped to the fold's edge and reported as outside the model's domain.
+//! OpenCV's radial-tangential lens (`plumb_bob`, `rational_polynomial`) and its exact
+//! inverse: safeguarded Newton iterations to machine precision, from a start that the guess
+//! table (`guess_table.rs`) gives within a few digits, one point or many lanes at a time.
+
+use super::lanes::Undistorted;
+use super::solve::{find_fold, solve_monotonic};
 
 /// Largest undistorted radius (normalised units) searched for the fold of a radial-tangential
 /// lens: tan(89.4 deg). Beyond it the lens is treated as monotonic.
 const RADTAN_R_CAP: f64 = 100.0;
-/// Largest ray angle from the optical axis searched for the fold of a fisheye lens.
-const FISHEYE_THETA_CAP: f64 = std::f64::consts::PI;
+/// The vectorised many-point path accepts a residual up to this (still 10x inside SPEC's
+/// 1e-9 round trip, and 1e4x below what an f32 output can show).
+const LANE_TOL: f64 = 1e-10;
 /// Newton stops when the residual of the distorted point is below this (normalised units),
 /// or when its step no longer changes the point: f64 rounding keeps residuals near 1e-16.
 const NEWTON_TOL: f64 = 1e-14;
 const NEWTON_MAX_ITER: usize = 30;
 /// A solve counts as converged when its residual is below this.
 const CONVERGED_TOL: f64 = 1e-12;
-/// The vectorised many-point path accepts a residual up to this (still 10x inside SPEC's
-/// 1e-9 round trip, and 1e4x below what an f32 output can show).
-const LANE_TOL: f64 = 1e-10;
-
-/// An undistorted point and whether it lies inside the model's invertible domain.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Undistorted {
-    /// The ray, not normalised: `(x, y, 1)` for perspective models, unit length for fisheye.
-    pub ray: [f64; 3],
-    pub in_domain: bool,
-}
 
 /// A radial-tangential model evaluated at one point.
 struct Eval {
@@ -99,6 +84,11 @@ impl RadialTangential {
         }
         let (f, df) = self.radial_factor(r2);
         f + 2.0 * r2 * df
+    }
+
+    /// The distorted radius of the fold, ignoring tangential terms (infinite without one).
+    pub fn fold_radius(&self) -> f64 {
+        self.rd_fold
     }
 
     /// Distorts an ideal normalised point.
@@ -335,158 +325,6 @@ impl RadialTangential {
     }
 }
 
-/// OpenCV fisheye (equidistant) distortion: `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Equidistant {
-    pub(super) k: [f64; 4],
-    pub(super) theta_fold: f64,
-    pub(super) theta_d_fold: f64,
-    /// Newton starts for the many-point path (see `fisheye_lanes`).
-    pub(super) starts: super::fisheye_lanes::ThetaTable,
-}
-
-impl Equidistant {
-    pub fn new(coeffs: &[f64]) -> Self {
-        let mut k = [0.0; 4];
-        for (dst, src) in k.iter_mut().zip(coeffs) {
-            *dst = *src;
-        }
-        let mut model = Self {
-            k,
-            theta_fold: FISHEYE_THETA_CAP,
-            theta_d_fold: f64::INFINITY,
-            starts: Default::default(),
-        };
-        model.theta_fold = find_fold(|t| model.eval(t).1, FISHEYE_THETA_CAP);
-        model.theta_d_fold = model.eval(model.theta_fold).0;
-        model.starts = super::fisheye_lanes::ThetaTable::new(&model);
-        model
-    }
-
-    /// `theta_d(theta)` and its derivative.
-    #[inline(always)]
-    pub(super) fn eval(&self, t: f64) -> (f64, f64) {
-        let [k1, k2, k3, k4] = self.k;
-        let t2 = t * t;
-        let poly = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)));
-        let dpoly = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
-        (t * poly, dpoly)
-    }
-
-    /// Undistorts a distorted normalised point into a unit ray; `Z = cos(theta)` so rays beyond
-    /// 90 degrees point backwards.
-    pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
-        let rd = (xd * xd + yd * yd).sqrt();
-        if rd == 0.0 {
-            return Undistorted {
-                ray: [0.0, 0.0, 1.0],
-                in_domain: true,
-            };
-        }
-        let in_domain = rd < self.theta_d_fold;
-        let theta = if in_domain {
-            solve_monotonic(
-                |t| {
-                    let (f, df) = self.eval(t);
-                    (f - rd, df)
-                },
-                rd,
-                self.theta_fold,
-            )
-        } else {
-            self.theta_fold
-        };
-        let (s, c) = theta.sin_cos();
-        Undistorted {
-            ray: [s * xd / rd, s * yd / rd, c],
-            in_domain,
-        }
-    }
-}
-
-/// A lens's distortion, chosen from `CameraInfo.distortion_model`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Distortion {
-    /// No distortion: the ray is `(x, y, 1)`.
-    None,
-    RadialTangential(RadialTangential),
-    Equidistant(Equidistant),
-}
-
-impl Distortion {
-    pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
-        match self {
-            Distortion::None => Undistorted {
-                ray: [xd, yd, 1.0],
-                in_domain: true,
-            },
-            Distortion::RadialTangential(m) => m.undistort_from(xd, yd, None),
-            Distortion::Equidistant(m) => m.undistort(xd, yd),
-        }
-    }
-}
-
-/// First point in `(0, cap]` where `derivative` stops being positive, located by a scan and a
-/// bisection; `cap` when it stays positive.
-fn find_fold(derivative: impl Fn(f64) -> f64, cap: f64) -> f64 {
-    const STEPS: usize = 4096;
-    let mut lo = 0.0;
-    for i in 1..=STEPS {
-        // Denser near the axis, where real lenses fold.
-        let t = (i as f64 / STEPS as f64).powi(2) * cap;
-        let d = derivative(t);
-        if d.is_nan() || d <= 0.0 {
-            let mut hi = t;
-            for _ in 0..80 {
-                let mid = 0.5 * (lo + hi);
-                if derivative(mid) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            return lo;
-        }
-        lo = t;
-    }
-    cap
-}
-
-/// Root of an increasing function on `[0, hi]` by Newton's method kept inside a shrinking
-/// bracket. `f` returns value and derivative. A step that would leave the bracket, or that
-/// is not under half the step before last, is a bisection instead: near a fold the
-/// derivative is small and plain Newton can bounce between the bracket's two ends, each
-/// bounce shrinking it by almost nothing (found by the round-trip property test).
-pub(super) fn solve_monotonic(f: impl Fn(f64) -> (f64, f64), start: f64, hi: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, hi);
-    let mut t = start.clamp(lo, hi);
-    let (mut step, mut step_before) = (hi - lo, hi - lo);
-    for _ in 0..200 {
-        let (v, dv) = f(t);
-        if v == 0.0 {
-            return t;
-        }
-        if v < 0.0 {
-            lo = t;
-        } else {
-            hi = t;
-        }
-        let newton = t - v / dv;
-        let next = if newton > lo && newton < hi && (2.0 * v).abs() <= (step_before * dv).abs() {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-        step_before = step;
-        step = (next - t).abs();
-        if step <= 1e-17 * t.abs().max(1e-300) || hi - lo <= f64::EPSILON * hi {
-            return next;
-        }
-        t = next;
-    }
-    t
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -507,33 +345,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn fisheye_near_its_fold_converges_instead_of_bouncing() {
-        // Found by the round-trip property: from the start theta = rd, plain Newton bounced
-        // between the two ends of its bracket (the derivative is 0.12 there) for all 200
-        // iterations and returned theta ~ rd, which distorts to 2.66, not 2.39.
-        let m = Equidistant::new(&[
-            0.010489051931381615,
-            0.009301742209851142,
-            0.0009494171461164146,
-            -0.0004000763791776195,
-        ]);
-        let (xd, yd) = (-965.5 / 452.3962976842813, -484.7 / 452.3962976842813);
-        let u = m.undistort(xd, yd);
-        assert!(u.in_domain);
-        let theta = u.ray[2].acos();
-        let rd = xd.hypot(yd);
-        assert!((m.eval(theta).0 - rd).abs() < 1e-12, "theta {theta}");
-    }
-
-    #[test]
-    fn fisheye_beyond_ninety_degrees() {
-        let m = Equidistant::new(&[0.0, 0.0, 0.0, 0.0]);
-        let u = m.undistort(2.0, 0.0);
-        assert!(u.in_domain);
-        assert!(u.ray[2] < 0.0);
-        assert!((u.ray[0] - 2.0f64.sin()).abs() < 1e-15);
     }
 }

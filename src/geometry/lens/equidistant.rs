@@ -1,73 +1,99 @@
-//! The fisheye inverse for many points at once.
+//! OpenCV's fisheye lens (`equidistant`): `theta_d = theta (1 + k1 theta^2 + ... + k4
+//! theta^8)` and its inverse, one point at a time (a bracketed Newton solve) or many lanes at
+//! once.
 //!
-//! `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)` is one-dimensional, so a table of
-//! `theta` at evenly spaced distorted radii, built once per calibration, starts each point
-//! within about `step^2` of its root; two Newton steps then reach f64 rounding. Every lane is
-//! verified by its residual, and one that fails (near a fold, where the table is poor) is
-//! solved again by the careful scalar path, so the result never depends on the table's luck.
-//! Sine and cosine of `theta` come from Taylor polynomials, so the whole loop vectorises.
+//! For many points, a table of `theta` at evenly spaced distorted radii (`theta_table.rs`),
+//! built once per calibration, starts each point within about `step^2` of its root; two
+//! Newton steps then reach f64 rounding. Every lane is verified by its residual, and one that
+//! fails (near a fold, where the table is poor) is solved again by the careful scalar path,
+//! so the result never depends on the table's luck. Sine and cosine of `theta` come from
+//! Taylor polynomials, so the whole loop vectorises.
 
-use super::distortion::{Equidistant, Undistorted, solve_monotonic};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// Nodes of the start table (32 KiB; a fisheye model with its table builds in under 1 ms).
-const NODES: usize = 4096;
+use super::lanes::Undistorted;
+use super::solve::{find_fold, solve_monotonic};
+use super::theta_table::ThetaTable;
+
+/// Largest ray angle from the optical axis searched for the fold of a fisheye lens.
+const FISHEYE_THETA_CAP: f64 = PI;
 /// Newton steps every lane takes from its table start.
 const STEPS: usize = 1;
 /// Largest residual in `theta_d` (radians) a lane may keep: 1e4x below what an f32 output
 /// can show, and the scalar solver's own acceptance.
-const LANE_TOL: f64 = 1e-12;
+const LANE_THETA_TOL: f64 = 1e-12;
 
-/// `theta` at distorted radii `0, step, 2 step, ...` up to the fold's distorted radius.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct ThetaTable {
-    theta: Vec<f64>,
-    inv_step: f64,
+/// OpenCV fisheye (equidistant) distortion: `theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equidistant {
+    k: [f64; 4],
+    theta_fold: f64,
+    theta_d_fold: f64,
+    /// Newton starts for the many-point path (see `fisheye_lanes`).
+    starts: ThetaTable,
 }
 
-impl ThetaTable {
-    pub fn new(m: &Equidistant) -> Self {
-        let top = m.theta_d_fold;
-        if !(top.is_finite() && top > 0.0) {
-            return Self::default();
+impl Equidistant {
+    pub fn new(coeffs: &[f64]) -> Self {
+        let mut k = [0.0; 4];
+        for (dst, src) in k.iter_mut().zip(coeffs) {
+            *dst = *src;
         }
-        let step = top / (NODES - 1) as f64;
-        let mut theta = Vec::with_capacity(NODES);
-        let mut prev = 0.0;
-        for i in 0..NODES {
-            let rd = i as f64 * step;
-            // The previous node's root is an excellent start for this one.
-            prev = solve_monotonic(
-                |t| {
-                    let (f, df) = m.eval(t);
-                    (f - rd, df)
-                },
-                prev,
-                m.theta_fold,
-            );
-            theta.push(prev);
-        }
-        Self {
-            theta,
-            inv_step: 1.0 / step,
-        }
+        let mut model = Self {
+            k,
+            theta_fold: FISHEYE_THETA_CAP,
+            theta_d_fold: f64::INFINITY,
+            starts: Default::default(),
+        };
+        model.theta_fold = find_fold(|t| model.eval(t).1, FISHEYE_THETA_CAP);
+        model.theta_d_fold = model.eval(model.theta_fold).0;
+        model.starts = ThetaTable::new(|t| model.eval(t), model.theta_fold, model.theta_d_fold);
+        model
     }
 
-    /// Linear interpolation at `rd`, extrapolated from the last cell beyond it.
+    /// The distorted radius of the fold (infinite without one).
+    pub fn fold_radius(&self) -> f64 {
+        self.theta_d_fold
+    }
+
+    /// `theta_d(theta)` and its derivative.
     #[inline(always)]
-    fn start(&self, rd: f64) -> f64 {
-        let last = self.theta.len().saturating_sub(2) as f64;
-        let f = rd * self.inv_step;
-        // NaN-safe: `max`/`min` return the number, so a NaN radius lands on cell 0.
-        let c = f.floor().max(0.0).min(last);
-        let a = f - c;
-        // `c` is in range (at most NODES - 2), so its u32 conversion, which the vector units
-        // have where a usize one stays scalar, is exact (3-4 % off fisheye sparse KPE).
-        let (t0, t1) = match self.theta.get(c as u32 as usize..).and_then(|t| t.get(..2)) {
-            Some([t0, t1]) => (*t0, *t1),
-            _ => (f64::NAN, f64::NAN),
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let [k1, k2, k3, k4] = self.k;
+        let t2 = t * t;
+        let poly = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)));
+        let dpoly = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
+        (t * poly, dpoly)
+    }
+
+    /// Undistorts a distorted normalised point into a unit ray; `Z = cos(theta)` so rays beyond
+    /// 90 degrees point backwards.
+    pub fn undistort(&self, xd: f64, yd: f64) -> Undistorted {
+        let rd = (xd * xd + yd * yd).sqrt();
+        if rd == 0.0 {
+            return Undistorted {
+                ray: [0.0, 0.0, 1.0],
+                in_domain: true,
+            };
+        }
+        let in_domain = rd < self.theta_d_fold;
+        let theta = if in_domain {
+            solve_monotonic(
+                |t| {
+                    let (f, df) = self.eval(t);
+                    (f - rd, df)
+                },
+                rd,
+                self.theta_fold,
+            )
+        } else {
+            self.theta_fold
         };
-        t0 + a * (t1 - t0)
+        let (s, c) = theta.sin_cos();
+        Undistorted {
+            ray: [s * xd / rd, s * yd / rd, c],
+            in_domain,
+        }
     }
 }
 
@@ -106,7 +132,7 @@ impl Equidistant {
             }
             let residual = (self.eval(t).0 - rd).abs();
             let inside = rd < self.theta_d_fold;
-            let solved = residual <= LANE_TOL && t >= 0.0 && t <= self.theta_fold;
+            let solved = residual <= LANE_THETA_TOL && t >= 0.0 && t <= self.theta_fold;
             let theta = if inside { t } else { self.theta_fold };
             let (s, c) = sin_cos_half_turn(theta);
             let sr = if rd > 0.0 { s / rd } else { 0.0 };
@@ -234,5 +260,33 @@ mod tests {
             }
             assert_eq!(beyond, want_beyond);
         }
+    }
+
+    #[test]
+    fn fisheye_near_its_fold_converges_instead_of_bouncing() {
+        // Found by the round-trip property: from the start theta = rd, plain Newton bounced
+        // between the two ends of its bracket (the derivative is 0.12 there) for all 200
+        // iterations and returned theta ~ rd, which distorts to 2.66, not 2.39.
+        let m = Equidistant::new(&[
+            0.010489051931381615,
+            0.009301742209851142,
+            0.0009494171461164146,
+            -0.0004000763791776195,
+        ]);
+        let (xd, yd) = (-965.5 / 452.3962976842813, -484.7 / 452.3962976842813);
+        let u = m.undistort(xd, yd);
+        assert!(u.in_domain);
+        let theta = u.ray[2].acos();
+        let rd = xd.hypot(yd);
+        assert!((m.eval(theta).0 - rd).abs() < 1e-12, "theta {theta}");
+    }
+
+    #[test]
+    fn fisheye_beyond_ninety_degrees() {
+        let m = Equidistant::new(&[0.0, 0.0, 0.0, 0.0]);
+        let u = m.undistort(2.0, 0.0);
+        assert!(u.in_domain);
+        assert!(u.ray[2] < 0.0);
+        assert!((u.ray[0] - 2.0f64.sin()).abs() < 1e-15);
     }
 }
