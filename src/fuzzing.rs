@@ -16,7 +16,7 @@ use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{CropFormat, Pipeline};
+use crate::pipeline::{CropFormat, Input, Pipeline};
 
 /// Every input type's CDR decoder, then the bytes as each input of a pipeline with crops on.
 pub fn cdr_inputs(data: &[u8]) {
@@ -44,9 +44,9 @@ pub fn cdr_inputs(data: &[u8]) {
     let mut p = Pipeline::new(&params.pipeline_config());
     // A valid camera first, so the detections (if they decode) reach the encoders.
     p.push_camera_info(fuzz_camera());
-    p.push_camera_info_cdr(data);
-    p.push_image_cdr(data);
-    p.push_detections_cdr(data, 1);
+    p.push(Input::CameraInfo, data, 0);
+    p.push(Input::Image, data, 0);
+    p.push(Input::Detections, data, 1);
     p.finish();
     while p.next_frame().is_some() {}
 }

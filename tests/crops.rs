@@ -8,7 +8,7 @@ use kpe_node::config::Parameters;
 use kpe_node::encoding::{Border, CropScratch, CropSource, DenseLayout, DenseShape, Interpolation};
 use kpe_node::geometry::PixelBox;
 use kpe_node::msgs::sensor_msgs::Image;
-use kpe_node::pipeline::Pipeline;
+use kpe_node::pipeline::{Input, Pipeline};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -282,7 +282,7 @@ fn pipeline_frame(
     img.header = det.header.clone();
     info.header = det.header.clone();
     pipe.push_camera_info(info);
-    pipe.push_image_cdr(&kpe_node::msgs::encode(&img).expect("img"));
+    pipe.push(Input::Image, &kpe_node::msgs::encode(&img).expect("img"), 0);
     pipe.push_detections(det, 1);
     pipe.finish();
     let frame = pipe.next_frame().expect("frame").to_message();

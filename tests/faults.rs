@@ -7,7 +7,7 @@ use kpe_node::config::{CameraInfoPolicy, Parameters};
 use kpe_node::msgs::builtin_interfaces::Time;
 use kpe_node::msgs::sensor_msgs::CameraInfo;
 use kpe_node::msgs::vision_msgs::Detection2DArray;
-use kpe_node::pipeline::Pipeline;
+use kpe_node::pipeline::{Input, Pipeline};
 
 fn pinhole(fx: f64) -> CameraInfo {
     CameraInfo {
@@ -193,8 +193,12 @@ fn messages_over_limits_max_message_bytes_are_skipped_and_counted() {
         "{problem}"
     );
     // The same image as CDR, and an oversized detections payload: skipped and counted too.
-    p.push_image_cdr(&kpe_node::msgs::encode(&big).expect("encode"));
-    p.push_detections_cdr(&vec![0u8; 5000], 0);
+    p.push(
+        Input::Image,
+        &kpe_node::msgs::encode(&big).expect("encode"),
+        0,
+    );
+    p.push(Input::Detections, &vec![0u8; 5000], 0);
     let c = p.counters();
     assert_eq!((c.inputs_bad_payload, c.skipped_bad_payload), (2, 1));
     // The frame of stamp 1 still goes out (without crops: its image was refused).

@@ -8,7 +8,7 @@ use kpe_node::config::Parameters;
 use kpe_node::msgs::RosMessage;
 use kpe_node::msgs::sensor_msgs::CameraInfo;
 use kpe_node::msgs::vision_msgs::Detection2DArray;
-use kpe_node::pipeline::Pipeline;
+use kpe_node::pipeline::{Input, Pipeline};
 use kpe_node::synth::{SynthCamera, SynthLog, SynthOptions};
 
 #[derive(Debug, Serialize)]
@@ -56,9 +56,9 @@ pub fn soak(frames: u32) -> anyhow::Result<SoakReport> {
     while let Some(msgs) = log.next_frame() {
         for m in msgs? {
             if m.type_name == CameraInfo::TYPE_NAME {
-                pipeline.push_camera_info_cdr(&m.data);
+                pipeline.push(Input::CameraInfo, &m.data, 0);
             } else if m.type_name == Detection2DArray::TYPE_NAME {
-                pipeline.push_detections_cdr(&m.data, m.log_time);
+                pipeline.push(Input::Detections, &m.data, m.log_time);
             }
         }
         while let Some(f) = pipeline.next_frame() {

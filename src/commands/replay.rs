@@ -16,10 +16,7 @@ use crate::io::shutdown::Shutdown;
 use crate::io::sink::SinkReport;
 use crate::io::wiring::{self, ReplayPlan, Topics, Transports};
 use crate::io::{OutputError, Outputs};
-use crate::msgs::RosMessage;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
-use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{Counters, Pipeline};
+use crate::pipeline::{Counters, INPUTS, Input, Pipeline, input_row};
 
 /// How to pace and what to write.
 #[derive(Debug, Clone)]
@@ -152,9 +149,9 @@ impl ReplaySummary {
     }
 }
 
-fn check_channel(ch: &mcap::Channel<'_>, want: &[(&String, &str)]) -> anyhow::Result<()> {
+fn check_channel(ch: &mcap::Channel<'_>, want: &[(&str, &str)]) -> anyhow::Result<()> {
     for (topic, type_name) in want {
-        if &&ch.topic == topic {
+        if ch.topic == *topic {
             let got = ch
                 .schema
                 .as_ref()
@@ -277,13 +274,8 @@ impl Pacer {
 
 /// One message of the log into the pipeline, by its (remapped) topic.
 fn feed(pipeline: &mut Pipeline, topics: &Topics, m: &mcap::Message<'_>) {
-    let topic = &m.channel.topic;
-    if *topic == topics.camera_info {
-        pipeline.push_camera_info_cdr(&m.data);
-    } else if *topic == topics.detections {
-        pipeline.push_detections_cdr(&m.data, m.log_time);
-    } else if *topic == topics.image {
-        pipeline.push_image_cdr(&m.data);
+    if let Some(input) = topics.input_of(&m.channel.topic) {
+        pipeline.push(input, &m.data, m.log_time);
     }
 }
 
@@ -328,11 +320,10 @@ impl Playback<'_> {
     /// A channel's first message: its type must be what its topic asks for.
     fn check(&mut self, ch: &mcap::Channel<'_>) -> Result<(), Failure> {
         let t = &self.topics;
-        let want = [
-            (&t.camera_info, CameraInfo::TYPE_NAME),
-            (&t.detections, Detection2DArray::TYPE_NAME),
-            (&t.image, Image::TYPE_NAME),
-        ];
+        let want: Vec<(&str, &str)> = INPUTS
+            .iter()
+            .map(|row| (t.input(row.input), row.type_name))
+            .collect();
         check_channel(ch, &want).map_err(Failure::Runtime)?;
         let ty = ch
             .schema
@@ -441,8 +432,9 @@ pub fn run(
             .map(|(t, ty)| format!("{t} ({ty})"))
             .collect();
         return Err(Failure::Runtime(anyhow!(
-            "{} has no {detections} topic (topics.detections, after remapping){}; it holds: {}",
+            "{} has no {detections} topic ({}, after remapping){}; it holds: {}",
             input.display(),
+            input_row(Input::Detections).map_or("", |r| r.topic_parameter),
             if opts.topics.is_empty() {
                 ""
             } else {

@@ -20,7 +20,7 @@ use crate::io::ros2::{
     graph::output_qos,
     replay_publisher::{ReplayPublishing, Ros2Replay},
 };
-use crate::pipeline::Pipeline;
+use crate::pipeline::{INPUTS, Input, Pipeline};
 
 #[derive(Debug, Error)]
 pub enum WiringError {
@@ -62,6 +62,24 @@ impl Topics {
             annotations: ros.remap("/kpe/annotations"),
             clock: ros.remap("/clock"),
         }
+    }
+
+    /// The topic of a pipeline input (`/clock` for `Input::Clock`).
+    pub fn input(&self, input: Input) -> &str {
+        match input {
+            Input::CameraInfo => &self.camera_info,
+            Input::Detections => &self.detections,
+            Input::Image => &self.image,
+            Input::Clock => &self.clock,
+        }
+    }
+
+    /// The pipeline input whose topic is `topic`, if one is.
+    pub fn input_of(&self, topic: &str) -> Option<Input> {
+        INPUTS
+            .iter()
+            .map(|row| row.input)
+            .find(|i| self.input(*i) == topic)
     }
 }
 

@@ -10,7 +10,8 @@ use std::sync::Arc;
 
 use super::config::CameraInfoPolicy;
 use super::counters::Counters;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use super::inputs::HeldImage;
+use crate::msgs::sensor_msgs::CameraInfo;
 use crate::msgs::vision_msgs::Detection2DArray;
 
 /// Everything one frame needs, matched.
@@ -20,7 +21,8 @@ pub struct AssembledFrame {
     /// Log time (ns) of the detections message, carried to the output.
     pub log_time: u64,
     pub camera_info: Arc<CameraInfo>,
-    pub image: Option<Image>,
+    /// As received: decoded when the frame is emitted.
+    pub image: Option<HeldImage>,
 }
 
 /// The lengths of the assembler's queues. Each stays within `sync.queue_size`, detections
@@ -43,7 +45,7 @@ pub struct FrameAssembler {
     fallback_info: Option<Arc<CameraInfo>>,
     /// Camera infos by stamp (exact policy only), oldest first.
     infos: VecDeque<Arc<CameraInfo>>,
-    images: VecDeque<Image>,
+    images: VecDeque<HeldImage>,
     /// Detections waiting, sorted by stamp (arrival order among equal stamps).
     pending: VecDeque<(Detection2DArray, u64)>,
     last_emitted: Option<i64>,
@@ -109,11 +111,9 @@ impl FrameAssembler {
         self.latest_info = Some(info);
     }
 
-    pub fn push_image(&mut self, image: Image, c: &mut Counters) {
-        let stamp = image.header.stamp.as_nanos();
-        let at = self
-            .images
-            .partition_point(|i| i.header.stamp.as_nanos() <= stamp);
+    pub fn push_image(&mut self, image: HeldImage, c: &mut Counters) {
+        let stamp = image.stamp_ns();
+        let at = self.images.partition_point(|i| i.stamp_ns() <= stamp);
         self.images.insert(at, image);
         if self.images.len() > self.queue_size {
             self.images.pop_front();
@@ -179,7 +179,7 @@ impl FrameAssembler {
     fn image_for(&self, stamp: i64) -> (Option<usize>, bool) {
         let mut best: Option<(usize, i64)> = None;
         for (i, img) in self.images.iter().enumerate() {
-            let d = (img.header.stamp.as_nanos() - stamp).abs();
+            let d = (img.stamp_ns() - stamp).abs();
             if d <= self.slop_ns && best.is_none_or(|(_, bd)| d < bd) {
                 best = Some((i, d));
             }
@@ -187,7 +187,7 @@ impl FrameAssembler {
         let hopeless = self
             .images
             .back()
-            .is_some_and(|i| i.header.stamp.as_nanos() > stamp.saturating_add(self.slop_ns));
+            .is_some_and(|i| i.stamp_ns() > stamp.saturating_add(self.slop_ns));
         (best.map(|(i, _)| i), hopeless)
     }
 
@@ -236,9 +236,11 @@ impl FrameAssembler {
                     let (detections, log_time) = self.pending.pop_front()?;
                     let image = image.and_then(|i| self.images.remove(i));
                     // Older images and infos can serve no later frame.
-                    while self.images.front().is_some_and(|i| {
-                        i.header.stamp.as_nanos() < stamp.saturating_sub(self.slop_ns)
-                    }) {
+                    while self
+                        .images
+                        .front()
+                        .is_some_and(|i| i.stamp_ns() < stamp.saturating_sub(self.slop_ns))
+                    {
                         self.images.pop_front();
                     }
                     while self
@@ -265,6 +267,7 @@ impl FrameAssembler {
 mod tests {
     use super::*;
     use crate::msgs::builtin_interfaces::Time;
+    use crate::msgs::sensor_msgs::Image;
     use crate::msgs::std_msgs::Header;
 
     fn hdr(sec: i32) -> Header {
@@ -325,7 +328,7 @@ mod tests {
             ..Image::default()
         };
         img.header.stamp.nanosec = 50_000_000;
-        a.push_image(img, &mut c);
+        a.push_image(HeldImage::Decoded(img), &mut c);
         // Three frames for a queue of two: the oldest stops waiting for its image and goes
         // out without crops; nothing is lost.
         let f = a.pop_ready(&mut c).expect("frame 1, without an image");

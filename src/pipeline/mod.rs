@@ -8,6 +8,7 @@ mod assembler;
 mod config;
 mod counters;
 mod encoded_frame;
+mod inputs;
 mod problem;
 mod processor;
 
@@ -16,5 +17,6 @@ pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
 pub use config::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
 pub use counters::Counters;
 pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};
+pub use inputs::{HeldImage, INPUTS, InputRow, input_row};
 pub use problem::{Input, Problem};
 pub use processor::{CameraModelCache, EncodeError, Pipeline};

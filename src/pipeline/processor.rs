@@ -7,6 +7,7 @@ use super::assembler::{AssembledFrame, FrameAssembler};
 use super::config::PipelineConfig;
 use super::counters::Counters;
 use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
+use super::inputs::HeldImage;
 use super::problem::{Input, Problem};
 use crate::encoding::second_core::{HalfPanicked, SPLIT_MIN_BYTES, SecondCore, split_rois};
 use crate::encoding::{
@@ -179,12 +180,7 @@ impl Pipeline {
 
     /// An input that arrived but could not be decoded (by a transport's own decoder).
     pub fn note_undecodable(&mut self, input: Input, reason: String) {
-        if input == Input::Detections {
-            self.counters.frames_in += 1;
-            self.counters.skipped_bad_payload += 1;
-        } else {
-            self.counters.inputs_bad_payload += 1;
-        }
+        self.refuse(input);
         self.last_problem = Some(Problem::Undecodable { input, reason });
     }
 
@@ -211,77 +207,69 @@ impl Pipeline {
         false
     }
 
-    /// A CDR `sensor_msgs/CameraInfo`.
-    pub fn push_camera_info_cdr(&mut self, bytes: &[u8]) {
-        if !self.fits(Input::CameraInfo, bytes.len()) {
-            self.counters.inputs_bad_payload += 1;
+    /// One input message as CDR (encapsulation header included), from a log or a transport
+    /// that hands over bytes, with its log time (ns). The one path every input takes: too
+    /// large or undecodable, it is counted and noted (the detections as a skipped frame) and
+    /// nothing else changes. An image is only read as far as its header, and decoded when a
+    /// frame that needs it is emitted; without crops it is counted and set aside.
+    pub fn push(&mut self, input: Input, bytes: &[u8], log_time: u64) {
+        if input == Input::Image {
+            self.counters.images_in += 1;
+            if !self.config.crops_enabled() {
+                return;
+            }
+        }
+        if !self.fits(input, bytes.len()) {
+            self.refuse(input);
             return;
         }
-        match msgs::decode::<CameraInfo>(bytes) {
-            Ok(info) => self.push_camera_info(info),
-            Err(e) => {
-                self.counters.inputs_bad_payload += 1;
-                self.bad_payload(Input::CameraInfo, e);
-            }
+        let pushed = match input {
+            Input::CameraInfo => msgs::decode(bytes).map(|m| self.push_camera_info(m)),
+            Input::Detections => msgs::decode(bytes).map(|m| self.push_detections(m, log_time)),
+            Input::Image => HeldImage::from_cdr(bytes)
+                .map(|image| self.assembler.push_image(image, &mut self.counters)),
+            // Not the pipeline's: the ROS 2 front end reads `/clock` itself.
+            Input::Clock => Ok(()),
+        };
+        if let Err(e) = pushed {
+            self.refuse(input);
+            self.bad_payload(input, e);
         }
     }
 
+    /// Counts a message that did not reach the assembler: detections are a frame skipped.
+    fn refuse(&mut self, input: Input) {
+        if input == Input::Detections {
+            self.counters.frames_in += 1;
+            self.counters.skipped_bad_payload += 1;
+        } else {
+            self.counters.inputs_bad_payload += 1;
+        }
+    }
+
+    /// A camera info decoded by a transport.
     pub fn push_camera_info(&mut self, info: CameraInfo) {
         self.counters.camera_infos_in += 1;
         self.assembler.push_camera_info(info, &mut self.counters);
     }
 
-    /// A CDR `vision_msgs/Detection2DArray` with its log time (ns).
-    pub fn push_detections_cdr(&mut self, bytes: &[u8], log_time: u64) {
-        if !self.fits(Input::Detections, bytes.len()) {
-            self.counters.frames_in += 1;
-            self.counters.skipped_bad_payload += 1;
-            return;
-        }
-        match msgs::decode::<Detection2DArray>(bytes) {
-            Ok(d) => self.push_detections(d, log_time),
-            Err(e) => {
-                self.counters.frames_in += 1;
-                self.counters.skipped_bad_payload += 1;
-                self.bad_payload(Input::Detections, e);
-            }
-        }
-    }
-
+    /// Detections decoded by a transport, with their log time (ns).
     pub fn push_detections(&mut self, det: Detection2DArray, log_time: u64) {
         self.counters.frames_in += 1;
         self.assembler
             .push_detections(det, log_time, &mut self.counters);
     }
 
-    /// A decoded image (used only when crops are on).
+    /// An image decoded by a transport (used only when crops are on).
     pub fn push_image(&mut self, img: Image) {
         self.counters.images_in += 1;
         if !self.fits(Input::Image, img.data.len()) {
-            self.counters.inputs_bad_payload += 1;
+            self.refuse(Input::Image);
             return;
         }
         if self.config.crops_enabled() {
-            self.assembler.push_image(img, &mut self.counters);
-        }
-    }
-
-    /// A CDR `sensor_msgs/Image`; only decoded when crops are on (otherwise not needed).
-    pub fn push_image_cdr(&mut self, bytes: &[u8]) {
-        self.counters.images_in += 1;
-        if !self.config.crops_enabled() {
-            return;
-        }
-        if !self.fits(Input::Image, bytes.len()) {
-            self.counters.inputs_bad_payload += 1;
-            return;
-        }
-        match msgs::decode::<Image>(bytes) {
-            Ok(img) => self.assembler.push_image(img, &mut self.counters),
-            Err(e) => {
-                self.counters.inputs_bad_payload += 1;
-                self.bad_payload(Input::Image, e);
-            }
+            let held = HeldImage::Decoded(img);
+            self.assembler.push_image(held, &mut self.counters);
         }
     }
 
@@ -508,12 +496,27 @@ impl Pipeline {
         self.collect_boxes(&f.detections, &model);
         self.fill_frame_header(&f.detections, &model);
         self.frame.clear_blocks();
-        let croppable = self.prepare_crops(f.image.as_ref());
+        let image = f.image.and_then(|held| self.decode_held(held));
+        let croppable = self.prepare_crops(image.as_ref());
         self.prepared = Some(Prepared {
             model,
-            image: if croppable { f.image } else { None },
+            image: if croppable { image } else { None },
         });
         true
+    }
+
+    /// The frame's image, decoded now; one that does not decode is counted (an undecodable
+    /// input, and a frame without crops) and the frame goes out without crops.
+    fn decode_held(&mut self, held: HeldImage) -> Option<Image> {
+        match held.into_image() {
+            Ok(image) => Some(image),
+            Err(e) => {
+                self.counters.inputs_bad_payload += 1;
+                self.counters.crops_failed += 1;
+                self.bad_payload(Input::Image, e);
+                None
+            }
+        }
     }
 
     /// Output bytes one ROI takes at most, for `limits.max_frame_bytes`.

@@ -36,7 +36,7 @@ use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{Input, Pipeline, Problem};
+use crate::pipeline::{INPUTS, Input, Pipeline, Problem, input_row};
 
 /// How long outputs (and a `shutdown` reply) get to drain before the process ends.
 const SHUTDOWN_LINGER: Duration = Duration::from_millis(500);
@@ -135,17 +135,27 @@ struct Inputs {
 }
 
 impl Inputs {
+    /// The subscriptions of the pipeline's input table (`pipeline::INPUTS`) that a pipeline
+    /// of `params` reads, and `/clock` with `use_sim_time`.
     fn new(graph: &mut RosGraph, topics: &Topics, params: &Parameters) -> Result<Self, GraphError> {
         let qos = input_qos(params.qos_input, params.qos_input_depth);
+        let config = params.pipeline_config();
+        let ty = |input| input_row(input).map_or("", |r| r.type_name);
+        let wanted = |input| input_row(input).is_some_and(|r| (r.wanted)(&config));
+        let image = Input::Image;
         Ok(Self {
-            info: graph.subscription(&topics.camera_info, CameraInfo::TYPE_NAME, qos.clone())?,
-            detections: graph.subscription(
-                &topics.detections,
-                Detection2DArray::TYPE_NAME,
+            info: graph.subscription(
+                topics.input(Input::CameraInfo),
+                ty(Input::CameraInfo),
                 qos.clone(),
             )?,
-            image: match params.crops_enabled {
-                true => Some(graph.subscription(&topics.image, Image::TYPE_NAME, qos)?),
+            detections: graph.subscription(
+                topics.input(Input::Detections),
+                ty(Input::Detections),
+                qos.clone(),
+            )?,
+            image: match wanted(image) {
+                true => Some(graph.subscription(topics.input(image), ty(image), qos)?),
                 false => None,
             },
             // Best effort, as ROS 2's clock QoS: it takes reliable publishers too.
@@ -213,8 +223,8 @@ struct NodeState {
     active: bool,
     /// Inputs dropped while inactive.
     discarded: u64,
-    /// Input messages lost in transit: camera info, detections, image.
-    gaps: [SequenceGaps<Gid>; 3],
+    /// Input messages lost in transit, one counter per row of `pipeline::INPUTS`.
+    gaps: [SequenceGaps<Gid>; INPUTS.len()],
 }
 
 /// What a configured node's loop ends with.
@@ -266,12 +276,7 @@ impl NodeState {
     /// Every input message first: counts what its publisher sent since its previous one
     /// that never arrived (also while inactive), then says whether the pipeline takes it.
     fn admits<M>(&mut self, input: Input, r: &ReadResult<(M, MessageInfo)>) -> bool {
-        let slot = match input {
-            Input::CameraInfo => Some(0),
-            Input::Detections => Some(1),
-            Input::Image => Some(2),
-            Input::Clock => None,
-        };
+        let slot = INPUTS.iter().position(|row| row.input == input);
         if let (Ok((_, info)), Some(g)) = (r, slot.and_then(|i| self.gaps.get_mut(i))) {
             g.note(info.publisher_gid(), info.sequence_number());
         }

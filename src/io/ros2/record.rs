@@ -23,6 +23,7 @@ use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
+use crate::pipeline::INPUTS;
 
 /// What `record` was asked for.
 #[derive(Debug, Clone)]
@@ -118,16 +119,16 @@ fn topics_to_record(
     asked: &[String],
 ) -> Result<Vec<(String, &'static str)>, RecordError> {
     let t = Topics::new(params, ros);
-    let known = [
-        (t.camera_info, CameraInfo::TYPE_NAME),
-        (t.detections, Detection2DArray::TYPE_NAME),
-        (t.image, Image::TYPE_NAME),
-        (t.output, RoiEncodingArray::TYPE_NAME),
-        ("/diagnostics".to_string(), DiagnosticArray::TYPE_NAME),
-    ];
+    // The pipeline's inputs (its table), then the output, then /diagnostics.
+    let mut known: Vec<(String, &'static str)> = INPUTS
+        .iter()
+        .map(|row| (t.input(row.input).to_string(), row.type_name))
+        .collect();
+    known.push((t.output.clone(), RoiEncodingArray::TYPE_NAME));
     if asked.is_empty() {
-        return Ok(known[..4].to_vec());
+        return Ok(known);
     }
+    known.push(("/diagnostics".to_string(), DiagnosticArray::TYPE_NAME));
     asked
         .iter()
         .map(|a| {
@@ -155,12 +156,7 @@ fn subscribe(
     (idx, topic, ty): (usize, &str, &str),
     in_reliable: bool,
 ) -> Result<u16, RecordError> {
-    let input = [
-        CameraInfo::TYPE_NAME,
-        Detection2DArray::TYPE_NAME,
-        Image::TYPE_NAME,
-    ]
-    .contains(&ty);
+    let input = INPUTS.iter().any(|row| row.type_name == ty);
     // Inputs as the node takes them; outputs reliable, as the node offers them.
     let (qos, offered) = if input && !in_reliable {
         (SENSOR_DATA, QosProfile::SENSOR_DATA)
