@@ -3,6 +3,7 @@
 //! parameter and the allowed range; the rest of the program can trust what it gets.
 
 mod calibration;
+mod param_types;
 mod param_value;
 mod parameter_docs;
 mod parameter_table;
@@ -13,10 +14,11 @@ mod text_file;
 
 pub use crate::pipeline::{CameraInfoPolicy, Mode};
 pub use calibration::{CalibrationFileError, load_calibration, parse_calibration};
+pub use param_types::{NO_SUCH_PARAMETER, OutputHistory, ParamError, QosInput};
 pub use param_value::{Choice, Kind, ParamValue, TextRule};
 pub use parameter_docs::{default_yaml, markdown_table};
 pub use parameter_table::{PARAMETERS, ParamSpec, parameter_names, spec};
-pub use parameters::{NO_SUCH_PARAMETER, OutputHistory, ParamError, Parameters, QosInput};
+pub use parameters::Parameters;
 pub use params_file::{ParamsFileError, load_params_file, parse_params_file};
 pub use ros_args::{RosArgs, RosArgsError, split_ros_args};
 pub use text_file::{MAX_TEXT_FILE_BYTES, read_text_file};

@@ -4,7 +4,7 @@
 
 use serde_yaml::Value;
 
-use super::parameters::{OutputHistory, ParamError, QosInput};
+use super::param_types::{OutputHistory, ParamError, QosInput, err};
 use crate::encoding::{Aspect, DenseLayout, EncodingKind, Interpolation, Outside, SparsePoints};
 use crate::geometry::LensMode;
 use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode};
@@ -67,13 +67,6 @@ impl Kind {
             Kind::Text(TextRule::FileUrlOrEmpty) => "file:// URL or empty".into(),
             Kind::Text(TextRule::ServiceName) => "service name".into(),
         }
-    }
-}
-
-pub(crate) fn err(name: &str, message: impl Into<String>) -> ParamError {
-    ParamError {
-        name: name.to_string(),
-        message: message.into(),
     }
 }
 

@@ -4,6 +4,9 @@
 //! README's table all come from here (tests hold the last two to it). Defaults are the
 //! fields' own (`Parameters::default`). Adding a parameter: one row here plus its field.
 
+use serde_yaml::Value;
+
+use super::param_types::{NO_SUCH_PARAMETER, ParamError, err};
 use super::param_value::{Kind, ParamValue, TextRule};
 use super::parameters::Parameters;
 use crate::encoding::Outside;
@@ -417,4 +420,29 @@ pub fn spec(name: &str) -> Option<&'static ParamSpec> {
 /// Every parameter name, in documentation order.
 pub fn parameter_names() -> impl Iterator<Item = &'static str> {
     PARAMETERS.iter().map(|s| s.name)
+}
+
+/// Setting and reading a parameter by name goes through the table.
+impl Parameters {
+    /// Sets one parameter from a YAML value (what `-p name:=value` and parameter files give).
+    pub fn set(&mut self, name: &str, v: &Value) -> Result<(), ParamError> {
+        let spec = spec(name).ok_or_else(|| err(name, NO_SUCH_PARAMETER))?;
+        (spec.field_mut)(self).set_yaml(name, &spec.kind, v)?;
+        if let Some(then) = spec.then {
+            then(self);
+        }
+        Ok(())
+    }
+
+    /// Sets a parameter from the text of `-p name:=value`, read as YAML like ROS 2 does.
+    pub fn set_from_str(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
+        let v: Value =
+            serde_yaml::from_str(value).unwrap_or_else(|_| Value::String(value.to_string()));
+        self.set(name, &v)
+    }
+
+    /// The current value of a parameter as YAML, for listings and the parameter services.
+    pub fn get(&self, name: &str) -> Option<Value> {
+        spec(name).map(|s| (s.field)(self).to_yaml())
+    }
 }

@@ -1,43 +1,12 @@
 //! `Parameters`: every parameter of SPEC §5 with its default and checked range.
 
-use serde_yaml::Value;
-use thiserror::Error;
-
-use super::param_value::err;
-use super::parameter_table::spec;
+use super::param_types::{OutputHistory, ParamError, QosInput, err};
 use crate::encoding::{
     Aspect, DenseShape, EncodingKind, EncodingParams, Interpolation, Outside, RegionPolicy,
     TensorNorm,
 };
 use crate::geometry::LensMode;
 use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
-
-/// A bad parameter: which one, and what it accepts.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("parameter '{name}': {message}")]
-pub struct ParamError {
-    pub name: String,
-    pub message: String,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum QosInput {
-    #[default]
-    SensorData,
-    Reliable,
-}
-
-/// What the output writer keeps for repairs (`qos.output_history`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OutputHistory {
-    /// The newest `qos.output_depth` frames; a newer frame replaces the oldest, acknowledged
-    /// or not (a slow subscriber loses frames, the others do not).
-    #[default]
-    KeepLast,
-    /// Every frame until each reliable subscriber acknowledged it, up to
-    /// `qos.output_depth` outstanding; beyond that a frame is not published (counted).
-    KeepAll,
-}
 
 /// All node parameters, with SPEC §5's defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -143,27 +112,7 @@ impl Parameters {
     }
 }
 
-/// The message of a name the table does not have.
-pub const NO_SUCH_PARAMETER: &str = "no such parameter";
-
 impl Parameters {
-    /// Sets one parameter from a YAML value (what `-p name:=value` and parameter files give).
-    pub fn set(&mut self, name: &str, v: &Value) -> Result<(), ParamError> {
-        let spec = spec(name).ok_or_else(|| err(name, NO_SUCH_PARAMETER))?;
-        (spec.field_mut)(self).set_yaml(name, &spec.kind, v)?;
-        if let Some(then) = spec.then {
-            then(self);
-        }
-        Ok(())
-    }
-
-    /// Sets a parameter from the text of `-p name:=value`, read as YAML like ROS 2 does.
-    pub fn set_from_str(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
-        let v: Value =
-            serde_yaml::from_str(value).unwrap_or_else(|_| Value::String(value.to_string()));
-        self.set(name, &v)
-    }
-
     /// Checks combinations no single value can; called once all values are in.
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.encoding.kind == EncodingKind::Camconv && self.mode.sparse() {
@@ -215,11 +164,6 @@ impl Parameters {
             max_frame_bytes: self.max_frame_bytes,
             max_message_bytes: self.max_message_bytes,
         }
-    }
-
-    /// The current value of a parameter as YAML, for listings and the parameter services.
-    pub fn get(&self, name: &str) -> Option<Value> {
-        spec(name).map(|s| (s.field)(self).to_yaml())
     }
 }
 

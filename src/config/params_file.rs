@@ -8,7 +8,8 @@ use std::path::Path;
 use serde_yaml::{Mapping, Value};
 use thiserror::Error;
 
-use super::parameters::{ParamError, Parameters};
+use super::param_types::ParamError;
+use super::parameters::Parameters;
 
 #[derive(Debug, Error)]
 pub enum ParamsFileError {

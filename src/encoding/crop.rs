@@ -10,112 +10,23 @@
 mod pixel_taps;
 mod resample;
 mod rows_first;
-
-use thiserror::Error;
+mod source;
 
 use pixel_taps::PixelTaps;
 pub use resample::Interpolation;
 use resample::ResampleScratch;
 use rows_first::{RowCache, rows_first_pays};
+pub(crate) use source::Tap;
+use source::round_bits;
+pub use source::{Border, CropError, CropSource, PixelFormat};
 
 use super::dense::sample;
+#[cfg(target_arch = "x86_64")]
+use super::kernels;
 use super::simd::Isa;
 use super::{DenseShape, OutputLenError};
 use crate::geometry::PixelBox;
 use crate::msgs::sensor_msgs::Image;
-
-/// Why an image cannot be cropped. The frame's encodings are still published.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-pub enum CropError {
-    #[error(
-        "image encoding {0:?} is not supported for crops (mono8, mono16, rgb8, bgr8, rgba8, bgra8)"
-    )]
-    UnsupportedEncoding(String),
-    #[error(
-        "image {width}x{height} with step {step} does not fit its {len} data bytes (pixel size {pixel})"
-    )]
-    BadLayout {
-        width: u32,
-        height: u32,
-        step: u32,
-        len: usize,
-        pixel: usize,
-    },
-    #[error(transparent)]
-    OutputLen(#[from] OutputLenError),
-}
-
-/// The pixel formats crops keep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PixelFormat {
-    Mono8,
-    Mono16,
-    Rgb8,
-    Bgr8,
-    Rgba8,
-    Bgra8,
-}
-
-impl PixelFormat {
-    pub fn from_encoding(e: &str) -> Option<Self> {
-        Some(match e {
-            "mono8" | "8UC1" => PixelFormat::Mono8,
-            "mono16" | "16UC1" => PixelFormat::Mono16,
-            "rgb8" => PixelFormat::Rgb8,
-            "bgr8" | "8UC3" => PixelFormat::Bgr8,
-            "rgba8" => PixelFormat::Rgba8,
-            "bgra8" | "8UC4" => PixelFormat::Bgra8,
-            _ => return None,
-        })
-    }
-    /// Channels per pixel.
-    pub fn channels(self) -> usize {
-        match self {
-            PixelFormat::Mono8 | PixelFormat::Mono16 => 1,
-            PixelFormat::Rgb8 | PixelFormat::Bgr8 => 3,
-            PixelFormat::Rgba8 | PixelFormat::Bgra8 => 4,
-        }
-    }
-    pub fn bytes_per_pixel(self) -> usize {
-        match self {
-            PixelFormat::Mono16 => 2,
-            other => other.channels(),
-        }
-    }
-    /// The code of the shared-memory frame header (SPEC §6).
-    pub fn code(self) -> u32 {
-        match self {
-            PixelFormat::Mono8 => 1,
-            PixelFormat::Rgb8 => 2,
-            PixelFormat::Bgr8 => 3,
-            PixelFormat::Rgba8 => 4,
-            PixelFormat::Bgra8 => 5,
-            PixelFormat::Mono16 => 6,
-        }
-    }
-}
-
-/// What a crop reads where a tap falls outside the image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Border {
-    /// The nearest border pixel (OpenCV's `BORDER_REPLICATE`; `roi.outside: clip`).
-    #[default]
-    Replicate,
-    /// This value in every channel (OpenCV's `BORDER_CONSTANT`; `keep` and `paper`),
-    /// saturated to 255 for 8-bit formats.
-    Constant(u16),
-}
-
-/// A validated view of an image for cropping.
-#[derive(Debug, Clone, Copy)]
-pub struct CropSource<'a> {
-    pub format: PixelFormat,
-    width: usize,
-    height: usize,
-    step: usize,
-    big_endian: bool,
-    data: &'a [u8],
-}
 
 impl<'a> CropSource<'a> {
     /// Checks the encoding and that `step` and `data` hold every row (padding allowed).
@@ -499,87 +410,12 @@ impl CropScratch {
     }
 }
 
-/// One bilinear tap along an axis: the two pixels around a coordinate and the weight of the
-/// second, with the coordinate clamped to the image (border pixels repeat outside it).
-#[derive(Debug, Clone, Copy, Default)]
-struct Tap {
-    i0: usize,
-    i1: usize,
-    w: f32,
-}
-
-impl Tap {
-    /// A tap with a constant border, in padded coordinates: pixel `k` is index `k + 1`, and
-    /// indices 0 and `n + 1` are the padding on either side (a coordinate more than a pixel
-    /// outside reads padding only).
-    fn padded(t: f64, n: usize) -> Self {
-        let last = n as f64 + 1.0;
-        let e = if t.is_nan() {
-            0.0
-        } else {
-            (t + 1.0).clamp(0.0, last)
-        };
-        let i0 = e.floor();
-        let i1 = (i0 + 1.0).min(last);
-        Self {
-            i0: i0 as usize,
-            i1: i1 as usize,
-            w: (e - i0) as f32,
-        }
-    }
-
-    fn new(t: f64, max: f64) -> Self {
-        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, max) };
-        let i0 = t.floor();
-        let i1 = (i0 + 1.0).min(max);
-        Self {
-            i0: i0 as usize,
-            i1: i1 as usize,
-            w: (t - i0) as f32,
-        }
-    }
-}
-
-/// Rounds `v` in [0, 2^22) to the nearest integer (ties to even) without a float-to-int
-/// conversion: adding 1.5 * 2^23 leaves the integer in the low mantissa bits. Branch-free,
-/// so the horizontal pass vectorises.
-#[inline(always)]
-fn round_bits(v: f32) -> u32 {
-    (v + 12_582_912.0).to_bits() & 0x003F_FFFF
-}
-
-/// The horizontal pass for 3- and 4-channel 8-bit formats: one pixel's channels blended as
-/// one 4-lane vector (SSE2, part of every x86-64), rounded to nearest even like
-/// [`round_bits`] and saturated to 0..=255. Hand-written because the compiler does not
-/// vectorise a gather of 3-channel pixels.
+/// The horizontal pass for 3- and 4-channel 8-bit formats: SSE2's kernel on x86-64 (the
+/// same bytes as `blend_row`), else `blend_row`.
 #[inline(always)]
 fn blend_row_x4<const C: usize>(row: &[f32], taps: &[Tap], out: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::*;
-        let n = out.len();
-        for (j, t) in taps.iter().enumerate().take(n / C) {
-            if t.i0.max(t.i1) + 4 > row.len() {
-                continue; // cannot happen: the row carries four spare floats
-            }
-            // SAFETY: both 4-float loads are inside `row`, checked just above; SSE2 is part
-            // of the x86-64 baseline.
-            let bytes = unsafe {
-                let a = _mm_loadu_ps(row.as_ptr().add(t.i0));
-                let b = _mm_loadu_ps(row.as_ptr().add(t.i1));
-                let v = _mm_add_ps(a, _mm_mul_ps(_mm_set1_ps(t.w), _mm_sub_ps(b, a)));
-                let i = _mm_cvtps_epi32(v);
-                let p = _mm_packus_epi16(_mm_packs_epi32(i, i), _mm_setzero_si128());
-                _mm_cvtsi128_si32(p).to_le_bytes()
-            };
-            // A whole 4-byte store where it fits (the next pixel overwrites the spare byte).
-            let at = j * C;
-            match out.get_mut(at..at + 4) {
-                Some(dst) => dst.copy_from_slice(&bytes),
-                None => out[at..at + C].copy_from_slice(&bytes[..C]),
-            }
-        }
-    }
+    kernels::sse2::blend_taps::<C>(row, taps, out);
     #[cfg(not(target_arch = "x86_64"))]
     blend_row::<C>(row, taps, out);
 }

@@ -5,9 +5,10 @@
 //! column (row) and then broadcast, which turns most of the work into memory writes. Other
 //! cameras are sampled point by point, with Newton's method seeded from the model's table.
 
+use super::outcome::check_len;
 use super::sinusoids::{SinCos, inv_sqrt, ladder};
 use super::sparse::image_coord;
-use super::{DenseLayout, EncodeStats, EncodingKind, EncodingParams, OutputLenError, check_len};
+use super::{DenseLayout, EncodeStats, EncodingKind, EncodingParams, OutputLenError};
 use crate::geometry::{CameraModel, PixelBox, RayRows};
 
 const ZERO: SinCos = SinCos { sin: 0.0, cos: 1.0 };

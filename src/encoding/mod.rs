@@ -8,6 +8,7 @@ mod crop;
 mod dense;
 mod fast_atan;
 mod kernels;
+mod outcome;
 mod params;
 mod region;
 pub mod second_core;
@@ -28,36 +29,4 @@ pub use sinusoids::{SinCos, ladder};
 pub use sparse::{encode_sparse, encode_sparse_batch};
 pub use tensor::{TensorNorm, TensorWriter, tensor_channels, tensor_code};
 
-use thiserror::Error;
-
-/// A caller passed a buffer of the wrong size.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
-#[error("output buffer holds {got} values, the encoding needs {expected}")]
-pub struct OutputLenError {
-    pub expected: usize,
-    pub got: usize,
-}
-
-/// What an encoder noticed while filling its buffer.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EncodeStats {
-    /// Points beyond the distortion model's fold, encoded at the edge of the modelled field.
-    pub points_beyond_fold: u32,
-}
-
-impl EncodeStats {
-    pub fn add(&mut self, other: EncodeStats) {
-        self.points_beyond_fold += other.points_beyond_fold;
-    }
-}
-
-fn check_len(out: &[f32], expected: usize) -> Result<(), OutputLenError> {
-    if out.len() == expected {
-        Ok(())
-    } else {
-        Err(OutputLenError {
-            expected,
-            got: out.len(),
-        })
-    }
-}
+pub use outcome::{EncodeStats, OutputLenError};

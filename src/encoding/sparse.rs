@@ -5,7 +5,8 @@
 //! six of them are distinct (three columns, three rows) and only those are evaluated.
 
 use super::fast_atan::{atan_unit, atan_unit_f32, atan2};
-use super::{EncodeStats, EncodingKind, EncodingParams, OutputLenError, SparsePoints, check_len};
+use super::outcome::check_len;
+use super::{EncodeStats, EncodingKind, EncodingParams, OutputLenError, SparsePoints};
 use crate::geometry::{CameraModel, PixelBox, PointLanes};
 
 /// Sines, cosines and angles of the ten slots.

@@ -5,22 +5,11 @@
 //! memory sample; the other sinks then read that sample itself), else into the pipeline's
 //! own blocks; and it is written once as CDR, when some sink takes messages.
 
-use thiserror::Error;
-
 #[cfg(feature = "mcap")]
 use super::sink::InputMessage;
+pub use super::sink::OutputError;
 use super::sink::{Sink, SinkReport};
-#[cfg(feature = "mcap")]
-use crate::io::mcap::WriterError;
 use crate::pipeline::{BlockView, EncodedFrame, Pipeline, Problem};
-
-/// Why a frame could not be written (a full disk, say): this ends the run.
-#[derive(Debug, Error)]
-pub enum OutputError {
-    #[cfg(feature = "mcap")]
-    #[error(transparent)]
-    Mcap(#[from] WriterError),
-}
 
 /// Every output of a run; `Outputs::default()` has none.
 #[derive(Default)]

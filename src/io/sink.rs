@@ -4,9 +4,19 @@
 //! a transport. Sinks report counters and problems as plain values, so diagnostics and the
 //! exit lines need no transport types either.
 
+use thiserror::Error;
+
+#[cfg(feature = "mcap")]
+use crate::io::mcap::WriterError;
 use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline, Problem};
 
-use super::outputs::OutputError;
+/// Why a frame could not be written (a full disk, say): this ends the run.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    #[cfg(feature = "mcap")]
+    #[error(transparent)]
+    Mcap(#[from] WriterError),
+}
 
 /// One counter of a sink: its name for programs (`published`), the label diagnostics show
 /// (`ros2 frames published`), and its value.

@@ -7,7 +7,7 @@
 //! the AMD EPYC machine of 2026-12-16, and this is 1.4x faster than that.) The arithmetic is the scalar pass's, `a + w (b - a)`
 //! without FMA and rounded to nearest even, so every path gives the same bytes.
 
-use super::Tap;
+use super::source::{Tap, round_bits};
 #[cfg(target_arch = "x86_64")]
 use crate::encoding::kernels;
 use crate::encoding::simd::Isa;
@@ -96,7 +96,7 @@ impl PixelTaps {
                 continue;
             };
             for ((d, a), b) in px.iter_mut().zip(a).zip(b) {
-                *d = super::round_bits(a + w[0] * (b - a)) as u8;
+                *d = round_bits(a + w[0] * (b - a)) as u8;
             }
         }
     }

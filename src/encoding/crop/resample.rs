@@ -8,9 +8,11 @@
 //! pad value), so a hostile box a million pixels wide costs taps in proportion to the
 //! image, not to the box. Bilinear crops keep their own, faster kernel in `crop.rs`.
 
-use super::{Border, CropSource, PixelFormat, round_bits};
+use super::source::{Border, CropSource, PixelFormat, round_bits};
 use crate::encoding::DenseShape;
 use crate::encoding::dense::sample;
+#[cfg(target_arch = "x86_64")]
+use crate::encoding::kernels;
 use crate::geometry::PixelBox;
 
 /// The filter a crop samples the image with (`crops.interpolation`).
@@ -437,14 +439,13 @@ fn horizontal_scalar<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [f3
 fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::arch::x86_64::*;
         let pixels = cols.start.len().saturating_sub(1);
-        // Every 4-float load lies inside the row (it carries four spare floats past the
-        // last index `relative` gives) and every 4-float store inside `out` (four spare):
-        // true by construction, checked here once per row rather than per tap.
         let Some(k) = cols.uniform else {
             return horizontal_scalar::<C>(row, cols, out);
         };
+        // Every 4-float load lies inside the row (it carries four spare floats past the
+        // last index `relative` gives) and every 4-float store inside `out` (four spare):
+        // true by construction, checked here once per row rather than per tap.
         if cols.max_index + 4 > row.len()
             || cols.flat_index.len() < pixels * k
             || cols.flat_weight.len() < pixels * k
@@ -452,44 +453,9 @@ fn horizontal_x4<const C: usize>(row: &[f32], cols: &AxisTaps, out: &mut [f32]) 
         {
             return horizontal_scalar::<C>(row, cols, out);
         }
-        let (base, idx, wts) = (
-            row.as_ptr(),
-            cols.flat_index.as_ptr(),
-            cols.flat_weight.as_ptr(),
-        );
-        let dst = out.as_mut_ptr();
-        // SAFETY (closures and loops): tap t of pixel j is at j * k + t < pixels * k, inside
-        // both flat vectors; loads and stores are inside `row` and `out` (checked above);
-        // SSE2 is part of the x86-64 baseline.
-        let tap = |j: usize, t: usize| unsafe {
-            let at = j * k + t;
-            _mm_mul_ps(
-                _mm_set1_ps(*wts.add(at)),
-                _mm_loadu_ps(base.add(*idx.add(at))),
-            )
-        };
-        // Pixel j's four lanes; the next pixel overwrites the spare one.
-        let store = |j: usize, v: __m128| unsafe { _mm_storeu_ps(dst.add(j * C), v) };
-        let mut j = 0;
-        while j + 4 <= pixels {
-            let mut acc = unsafe { [_mm_setzero_ps(); 4] };
-            for t in 0..k {
-                for (q, a) in acc.iter_mut().enumerate() {
-                    *a = unsafe { _mm_add_ps(*a, tap(j + q, t)) };
-                }
-            }
-            for (q, a) in acc.into_iter().enumerate() {
-                store(j + q, a);
-            }
-            j += 4;
-        }
-        for j in j..pixels {
-            let mut a = unsafe { _mm_setzero_ps() };
-            for t in 0..k {
-                a = unsafe { _mm_add_ps(a, tap(j, t)) };
-            }
-            store(j, a);
-        }
+        let taps = (&cols.flat_index[..], &cols.flat_weight[..], k);
+        // SAFETY: the kernel's contract, checked just above.
+        unsafe { kernels::sse2::weighted_sums::<C>(row, taps, pixels, out) };
     }
     #[cfg(not(target_arch = "x86_64"))]
     horizontal_scalar::<C>(row, cols, out);

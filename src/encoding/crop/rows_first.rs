@@ -12,7 +12,7 @@
 //! rounded to nearest even), within a few 1e-5 of a level of each other and of the exact
 //! value; the order is a function of the box and the crop, so output stays deterministic.
 
-use super::{CropSource, PixelFormat, Tap, round_bits};
+use super::source::{CropSource, PixelFormat, Tap, round_bits};
 use crate::encoding::DenseShape;
 use crate::encoding::dense::sample;
 #[cfg(target_arch = "x86_64")]

@@ -212,26 +212,10 @@ impl FrameLayout {
         }
     }
 
-    /// Splits a payload of `self.total` bytes (64-aligned) into the ROI records and the
-    /// encoder's blocks, zeroing the padding between them so every byte sent is defined.
-    pub fn split<'a>(
-        &self,
-        payload: &'a mut [u8],
-    ) -> Result<(&'a mut [KpeRoiRecord], FrameBlocks<'a>), LayoutError> {
-        if payload.len() < self.total {
-            return Err(LayoutError::OutOfBounds {
-                block: "payload",
-                offset: 0,
-                len: self.total as u64,
-                payload: payload.len(),
-            });
-        }
-        if !(payload.as_ptr() as usize).is_multiple_of(BLOCK_ALIGN) {
-            return Err(LayoutError::PayloadMisaligned);
-        }
+    /// Every block fits between its offset and the next (a layout from `of` always does;
+    /// one built by hand, or from a received header, must too before slices are cut).
+    fn check_spans(&self) -> Result<(), LayoutError> {
         let s = &self.sizes;
-        // A layout from `of` always holds; one built by hand (or from a received header)
-        // must too before the slices below are cut.
         let spans = [
             (
                 self.rois_offset,
@@ -266,6 +250,28 @@ impl FrameLayout {
         {
             return Err(LayoutError::Overflow);
         }
+        Ok(())
+    }
+
+    /// Splits a payload of `self.total` bytes (64-aligned) into the ROI records and the
+    /// encoder's blocks, zeroing the padding between them so every byte sent is defined.
+    pub fn split<'a>(
+        &self,
+        payload: &'a mut [u8],
+    ) -> Result<(&'a mut [KpeRoiRecord], FrameBlocks<'a>), LayoutError> {
+        if payload.len() < self.total {
+            return Err(LayoutError::OutOfBounds {
+                block: "payload",
+                offset: 0,
+                len: self.total as u64,
+                payload: payload.len(),
+            });
+        }
+        if !(payload.as_ptr() as usize).is_multiple_of(BLOCK_ALIGN) {
+            return Err(LayoutError::PayloadMisaligned);
+        }
+        self.check_spans()?;
+        let s = &self.sizes;
         let (rois, rest) = payload.split_at_mut(self.angles_offset);
         let (angles, rest) = rest.split_at_mut(self.sparse_offset - self.angles_offset);
         let (sparse, rest) = rest.split_at_mut(self.dense_offset - self.sparse_offset);

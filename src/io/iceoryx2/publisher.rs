@@ -11,8 +11,8 @@ use thiserror::Error;
 
 use super::frame_layout::{FrameLayout, KpeFrameHeader, write_records};
 use crate::config::Parameters;
-use crate::io::outputs::OutputError;
-use crate::io::sink::{InPlaceSink, Sink, SinkCounter, SinkReport};
+
+use crate::io::sink::{InPlaceSink, OutputError, Sink, SinkCounter, SinkReport};
 use crate::pipeline::{BlockView, EncodeError, EncodedFrame, Pipeline, Problem};
 
 /// Slices start this big and double (`AllocationStrategy::PowerOfTwo`) when a frame needs more.

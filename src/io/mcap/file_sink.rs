@@ -6,8 +6,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{BackgroundWriter, QosProfile, Ros2McapWriter, WriterError, WriterOptions};
-use crate::io::outputs::OutputError;
-use crate::io::sink::{InputMessage, Sink, SinkReport};
+
+use crate::io::sink::{InputMessage, OutputError, Sink, SinkReport};
 use crate::msgs::foxglove_msgs::ImageAnnotations;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::{RosMessage, encode_into};

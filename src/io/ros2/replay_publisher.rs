@@ -12,8 +12,8 @@ use super::graph::{GraphError, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;
 use super::ros_output::RosOutput;
 use crate::config::{NODE_NAME, RosArgs};
-use crate::io::outputs::OutputError;
-use crate::io::sink::{InputMessage, Sink, SinkCounter, SinkReport};
+
+use crate::io::sink::{InputMessage, OutputError, Sink, SinkCounter, SinkReport};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::{RosMessage, encode_into};

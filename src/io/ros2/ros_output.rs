@@ -6,8 +6,8 @@ use ros2_client::{Publisher, QosProfile};
 use super::graph::{GraphError, RosGraph};
 use super::patched_dds::replaced_unacknowledged;
 use super::raw_cdr::RawCdr;
-use crate::io::outputs::OutputError;
-use crate::io::sink::{Sink, SinkCounter, SinkReport};
+
+use crate::io::sink::{OutputError, Sink, SinkCounter, SinkReport};
 use crate::msgs::RosMessage;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::pipeline::{BlockView, EncodedFrame};
