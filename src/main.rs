@@ -122,11 +122,16 @@ impl CompressionArgs {
 
 #[derive(clap::Args)]
 struct ReplayArgs {
-    /// Input: an .mcap file or a rosbag2 folder (metadata.yaml + .mcap).
-    input: PathBuf,
-    /// Output .mcap file.
+    /// Input: an .mcap file or a rosbag2 folder (metadata.yaml + .mcap); several inputs are
+    /// replayed one output each into the folder --out names.
+    #[arg(required = true, num_args = 1..)]
+    input: Vec<PathBuf>,
+    /// Output .mcap file (a folder with several inputs).
     #[arg(long)]
     out: PathBuf,
+    /// With several inputs: how many replay at once (each output the same bytes as alone).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
     /// Where to publish what is computed besides the output file: a list of ros2 and
     /// iceoryx2 (`--publish ros2,iceoryx2`; `both` and `none` are aliases).
     #[arg(long, default_value = "none", value_parser = Transports::parse)]
@@ -201,8 +206,12 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
         topics,
         clock,
         looping,
+        jobs,
         ..
     } = args;
+    if *jobs == 0 {
+        return Err(usage("--jobs takes a number of at least 1"));
+    }
     if *looping && !publish.any() {
         return Err(usage("--loop needs --publish ros2, iceoryx2 or both"));
     }
@@ -247,7 +256,14 @@ fn replay(cli: &Cli, ros: &RosArgs, args: &ReplayArgs) -> Result<(), Failure> {
             false => None,
         },
     };
-    commands::replay::run(input, out, &p, ros, &opts)
+    match &input[..] {
+        [one] => commands::replay::run(one, out, &p, ros, &opts),
+        many if publish.any() => Err(usage(&format!(
+            "--publish takes one input, not {}: their topics would mix",
+            many.len()
+        ))),
+        many => commands::replay::run_many(many, out, &p, ros, &opts, *jobs),
+    }
 }
 
 fn record(

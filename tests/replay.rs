@@ -776,3 +776,93 @@ fn start_offset_and_topics_select_what_is_played() {
     let (code, _, err) = kpe(&["replay", s(&inp), "--out", s(&out), "--start-offset", "-1"]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn several_inputs_with_jobs_give_each_output_the_bytes_of_a_replay_alone() {
+    let dir = common::temp_dir("replay_jobs");
+    let cameras = ["kitti", "fisheye", "nyu"];
+    let mut inputs = Vec::new();
+    for (i, cam) in cameras.iter().enumerate() {
+        let input = dir.join(format!("log_{cam}.mcap"));
+        let seed = (i + 7).to_string();
+        let (code, _, err) = kpe(&[
+            "synth",
+            "--out",
+            s(&input),
+            "--camera",
+            cam,
+            "--frames",
+            "40",
+            "--seed",
+            &seed,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        inputs.push(input);
+    }
+    let params = [
+        "--ros-args",
+        "-p",
+        "mode:=both",
+        "-p",
+        "dense.height:=3",
+        "-p",
+        "dense.width:=3",
+    ];
+    let alone: Vec<Vec<u8>> = inputs
+        .iter()
+        .map(|input| {
+            let out = dir.join("alone.mcap");
+            let mut args = vec!["replay", s(input), "--out", s(&out)];
+            args.extend(params);
+            let (code, _, err) = kpe(&args);
+            assert_eq!(code, 0, "{err}");
+            std::fs::read(&out).expect("the output")
+        })
+        .collect();
+    let out_dir = dir.join("outs");
+    let mut args = vec!["replay"];
+    args.extend(inputs.iter().map(|p| s(p)));
+    args.extend(["--out", s(&out_dir), "--jobs", "2"]);
+    args.extend(params);
+    let (code, stdout, err) = kpe(&args);
+    assert_eq!(code, 0, "{err}");
+    for (cam, want) in cameras.iter().zip(&alone) {
+        let got =
+            std::fs::read(out_dir.join(format!("log_{cam}.mcap"))).expect("an output per input");
+        assert!(
+            got == *want,
+            "{cam}: --jobs 2 wrote other bytes than a replay alone"
+        );
+        assert!(stdout.contains(&format!("log_{cam}.mcap -> ")), "{stdout}");
+    }
+    assert_eq!(
+        stdout.matches("40 frames in, 40 encoded").count(),
+        3,
+        "{stdout}"
+    );
+    // Two inputs of one name, and --publish with several: usage errors, nothing written.
+    let twice = [s(&inputs[0]), s(&inputs[0])];
+    let (code, _, err) = kpe(&["replay", twice[0], twice[1], "--out", s(&dir.join("x"))]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("two inputs are named log_kitti"), "{err}");
+    let (code, _, err) = kpe(&[
+        "replay",
+        twice[0],
+        s(&inputs[1]),
+        "--out",
+        s(&dir.join("y")),
+        "--publish",
+        "iceoryx2",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--publish takes one input"), "{err}");
+    let (code, _, err) = kpe(&[
+        "replay",
+        twice[0],
+        "--out",
+        s(&dir.join("z.mcap")),
+        "--jobs",
+        "0",
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -2,7 +2,9 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
@@ -420,35 +422,135 @@ pub fn run(
     ros: &RosArgs,
     opts: &ReplayOptions,
 ) -> CmdResult {
+    replay_file(input, out, params, ros, opts)?.print();
+    Ok(())
+}
+
+/// One input into one output file; no output (and the reason) when the input holds no
+/// detections topic.
+fn replay_file(
+    input: &Path,
+    out: &Path,
+    params: &Parameters,
+    ros: &RosArgs,
+    opts: &ReplayOptions,
+) -> Result<ReplaySummary, Failure> {
     let log = InputLog::open(input, limit_usize(params.max_message_bytes))?;
     let summary = replay_log(&log, Some(out), params, ros, opts)?;
     let detections = Topics::new(params, ros).detections;
-    if !summary.topics.contains_key(&detections) {
-        // Nothing to encode: no output file, and the reason in one line.
-        let _ = std::fs::remove_file(out);
-        let held: Vec<String> = summary
-            .topics
-            .iter()
-            .map(|(t, ty)| format!("{t} ({ty})"))
-            .collect();
-        return Err(Failure::Runtime(anyhow!(
-            "{} has no {detections} topic ({}, after remapping){}; it holds: {}",
-            input.display(),
-            input_row(Input::Detections).map_or("", |r| r.topic_parameter),
-            if opts.topics.is_empty() {
-                ""
-            } else {
-                " among the topics --topics selects"
-            },
-            if held.is_empty() {
-                "no messages".to_string()
-            } else {
-                held.join(", ")
-            }
-        )));
+    if summary.topics.contains_key(&detections) {
+        return Ok(summary);
     }
-    summary.print();
-    Ok(())
+    // Nothing to encode: no output file, and the reason in one line.
+    let _ = std::fs::remove_file(out);
+    let held: Vec<String> = summary
+        .topics
+        .iter()
+        .map(|(t, ty)| format!("{t} ({ty})"))
+        .collect();
+    Err(Failure::Runtime(anyhow!(
+        "{} has no {detections} topic ({}, after remapping){}; it holds: {}",
+        input.display(),
+        input_row(Input::Detections).map_or("", |r| r.topic_parameter),
+        if opts.topics.is_empty() {
+            ""
+        } else {
+            " among the topics --topics selects"
+        },
+        if held.is_empty() {
+            "no messages".to_string()
+        } else {
+            held.join(", ")
+        }
+    )))
+}
+
+/// Several inputs, one output each (`OUT_DIR/<input's name>.mcap`), `jobs` at a time: every
+/// replay has its own pipeline and writer, so each output is the same bytes as a replay of
+/// its input alone. Summaries print in input order; the first failure is the result.
+pub fn run_many(
+    inputs: &[PathBuf],
+    out_dir: &Path,
+    params: &Parameters,
+    ros: &RosArgs,
+    opts: &ReplayOptions,
+    jobs: usize,
+) -> CmdResult {
+    let outputs = output_names(inputs, out_dir)?;
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Failure::Runtime(anyhow!("{}: {e}", out_dir.display())))?;
+    let opts = ReplayOptions {
+        progress: false,
+        ..opts.clone()
+    };
+    let next = AtomicUsize::new(0);
+    let results: Vec<Mutex<Option<Result<ReplaySummary, Failure>>>> =
+        inputs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, inputs.len()) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let (Some(input), Some(output), Some(slot)) =
+                        (inputs.get(i), outputs.get(i), results.get(i))
+                    else {
+                        break;
+                    };
+                    let r = replay_file(input, output, params, ros, &opts);
+                    if let Ok(mut slot) = slot.lock() {
+                        *slot = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    let mut first_error = None;
+    for ((input, output), result) in inputs.iter().zip(&outputs).zip(results) {
+        println!("{} -> {}", input.display(), output.display());
+        match result.into_inner().ok().flatten() {
+            Some(Ok(summary)) => summary.print(),
+            Some(Err(e)) => {
+                let (Failure::Usage(why) | Failure::Runtime(why)) = &e;
+                println!("failed: {why}");
+                first_error.get_or_insert(e);
+            }
+            None => {
+                first_error.get_or_insert(Failure::Runtime(anyhow!(
+                    "{} was not replayed",
+                    input.display()
+                )));
+            }
+        }
+    }
+    first_error.map_or(Ok(()), Err)
+}
+
+/// `OUT_DIR/<name>.mcap` for each input (a file's stem, a rosbag2 folder's name); two inputs
+/// of one name are a usage error, not one output overwriting the other.
+fn output_names(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, Failure> {
+    let mut seen = BTreeSet::new();
+    inputs
+        .iter()
+        .map(|input| {
+            let name = input
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .filter(|s| !s.is_empty())
+                .ok_or_else(|| {
+                    Failure::usage(anyhow!(
+                        "{}: no file name to name its output",
+                        input.display()
+                    ))
+                })?;
+            if !seen.insert(name.clone()) {
+                return Err(Failure::usage(anyhow!(
+                    "two inputs are named {name}: their outputs would share {}",
+                    out_dir.join(format!("{name}.mcap")).display()
+                )));
+            }
+            Ok(out_dir.join(format!("{name}.mcap")))
+        })
+        .collect()
 }
 
 /// `limits.max_message_bytes` as a record-length limit (saturating on 32-bit targets).

@@ -122,7 +122,8 @@ for c in sccs:
         print('   ', '/'.join(a) or 'lib', '->', ['/'.join(b) or 'lib' for b in edges[a] if b in c])
 
 long_fns = []
-for mod, p in files.items():
+all_rs = [os.path.join(r, f) for r, _, fs in os.walk(root) for f in fs if f.endswith('.rs')]
+for p in sorted(all_rs):
     lines = open(p).read().split('\n')
     for i, l in enumerate(lines):
         m = re.match(r'^(\s*)(pub(\([^)]*\))? )?(const )?(async )?(unsafe )?fn (\w+)', l)
