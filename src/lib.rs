@@ -5,7 +5,7 @@
 //! behind the cargo feature of its crate (`ros2`, `iceoryx2`, `mcap`). `docs/design.md`
 //! draws the data flow.
 
-#[cfg(all(feature = "ros2", feature = "iceoryx2", feature = "mcap"))]
+#[cfg(feature = "mcap")]
 pub mod commands;
 pub mod config;
 pub mod encoding;

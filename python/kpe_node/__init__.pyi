@@ -67,3 +67,12 @@ class Encoder:
         box_format: Literal["xyxy", "cxcywh"] = "xyxy",
         encoding: Optional[str] = None,
     ) -> Encodings: ...
+
+# With the `replay` feature (MATURIN_PEP517_ARGS="--features replay" pip install ./python):
+def replay(
+    input: _Path,
+    output: _Path,
+    params: Optional[Mapping[str, _ParamValue]] = None,
+    params_file: Optional[_Path] = None,
+) -> dict[str, Any]: ...
+def read_encodings(path: _Path, topic: str = "/kpe/encodings") -> list[dict[str, Any]]: ...

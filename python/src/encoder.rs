@@ -20,7 +20,7 @@ pub struct Encoder {
     params: Parameters,
 }
 
-fn value_error(e: impl std::fmt::Display) -> PyErr {
+pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
@@ -108,7 +108,7 @@ fn image_of(image: &Bound<'_, PyUntypedArray>, encoding: Option<&str>) -> PyResu
 }
 
 /// A flat vector as a numpy array of `shape`, without a copy.
-fn shaped<'py, T: numpy::Element>(
+pub(crate) fn shaped<'py, T: numpy::Element>(
     py: Python<'py>,
     v: Vec<T>,
     shape: &[usize],
@@ -165,6 +165,25 @@ fn to_dict<'py>(py: Python<'py>, f: FrameOut) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// `base`, then a parameter file, then a dict of parameter names, checked as the node checks.
+pub(crate) fn parameters(
+    mut p: Parameters,
+    params: Option<&Bound<'_, PyDict>>,
+    params_file: Option<PathBuf>,
+) -> PyResult<Parameters> {
+    if let Some(path) = params_file {
+        load_params_file(&path, NODE_NAME, "", &mut p).map_err(value_error)?;
+    }
+    if let Some(d) = params {
+        for (k, v) in d.iter() {
+            let name: String = k.extract()?;
+            p.set(&name, &to_yaml(&name, &v)?).map_err(value_error)?;
+        }
+    }
+    p.validate().map_err(value_error)?;
+    Ok(p)
+}
+
 #[pymethods]
 impl Encoder {
     /// An encoder from the node's parameters: a dict of parameter names (`mode`,
@@ -173,18 +192,8 @@ impl Encoder {
     #[new]
     #[pyo3(signature = (params=None, params_file=None))]
     fn new(params: Option<&Bound<'_, PyDict>>, params_file: Option<PathBuf>) -> PyResult<Self> {
-        let mut p = Parameters::default();
-        if let Some(path) = params_file {
-            load_params_file(&path, NODE_NAME, "", &mut p).map_err(value_error)?;
-        }
-        if let Some(d) = params {
-            for (k, v) in d.iter() {
-                let name: String = k.extract()?;
-                p.set(&name, &to_yaml(&name, &v)?).map_err(value_error)?;
-            }
-        }
-        p.validate().map_err(value_error)?;
-        Ok(Self { params: p })
+        let params = parameters(Parameters::default(), params, params_file)?;
+        Ok(Self { params })
     }
 
     /// The value of one parameter, as the node would list it (YAML text).

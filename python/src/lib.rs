@@ -6,6 +6,8 @@
 mod camera;
 mod encoder;
 mod frame;
+#[cfg(feature = "replay")]
+mod replay;
 mod values;
 
 use pyo3::prelude::*;
@@ -14,6 +16,11 @@ use pyo3::prelude::*;
 fn _kpe_node(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::Camera>()?;
     m.add_class::<encoder::Encoder>()?;
+    #[cfg(feature = "replay")]
+    {
+        m.add_function(wrap_pyfunction!(replay::replay, m)?)?;
+        m.add_function(wrap_pyfunction!(replay::read_encodings, m)?)?;
+    }
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,8 +1,14 @@
 //! The subcommands behind `main`: each takes parsed arguments and does one job.
 
+// `replay` and `synth` need only the MCAP adapter (the Python package's `replay` uses them);
+// the rest are the binary's.
+#[cfg(all(feature = "ros2", feature = "iceoryx2"))]
 pub mod bench;
+#[cfg(all(feature = "ros2", feature = "iceoryx2"))]
 pub mod demo;
+#[cfg(all(feature = "ros2", feature = "iceoryx2"))]
 pub mod encode;
+#[cfg(all(feature = "ros2", feature = "iceoryx2"))]
 pub mod inspect;
 pub mod replay;
 pub mod synth;

@@ -428,7 +428,7 @@ pub fn run(
 
 /// One input into one output file; no output (and the reason) when the input holds no
 /// detections topic.
-fn replay_file(
+pub fn replay_file(
     input: &Path,
     out: &Path,
     params: &Parameters,
