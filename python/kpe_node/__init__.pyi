@@ -59,6 +59,13 @@ class Encoder:
         boxes: npt.NDArray[np.float64],
         box_format: Literal["xyxy", "cxcywh"] = "xyxy",
     ) -> Encodings: ...
+    def dense_angles(
+        self,
+        camera: Camera,
+        boxes: npt.NDArray[np.float64],
+        box_format: Literal["xyxy", "cxcywh"] = "xyxy",
+        pad_to: Optional[int] = None,
+    ) -> dict[str, npt.NDArray[Any]]: ...
     def crops(
         self,
         camera: Camera,

@@ -229,6 +229,91 @@ impl Encoder {
         to_dict(py, out.map_err(value_error)?)
     }
 
+    /// The viewing angles of the dense grid's sample points over each encoded box's region,
+    /// through the lens, in the shape the paper's loaders build theirs: `(N, 2, W, H)`,
+    /// `theta_x` first, `x` the first grid axis (numpy's `meshgrid(..., indexing='ij')`). With
+    /// `pad_to=R` they are padded top-left into `(N, 2, R, R)` with a `(N, R, R)` mask of the
+    /// valid samples. `dense.width`, `dense.height` and `dense.align_corners` set the grid.
+    #[pyo3(signature = (camera, boxes, box_format="xyxy", pad_to=None))]
+    fn dense_angles<'py>(
+        &self,
+        py: Python<'py>,
+        camera: &Camera,
+        boxes: PyReadonlyArray2<'py, f64>,
+        box_format: &str,
+        pad_to: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let format = self::box_format(box_format)?;
+        let boxes = boxes_of(&boxes)?;
+        let mut params = self.params.clone();
+        (params.crops_enabled, params.mode) = (false, kpe_node::config::Mode::Sparse);
+        let (info, d) = (&camera.info, params.encoding.dense);
+        let (w, h) = (d.width as usize, d.height as usize);
+        let r = pad_to.unwrap_or(0);
+        if pad_to.is_some() && (r < w || r < h) {
+            return Err(value_error(format!(
+                "pad_to {r} is smaller than the {w} x {h} grid"
+            )));
+        }
+        let run = || -> Result<(FrameOut, Vec<f32>), String> {
+            let out = frame::run(&params, info, &boxes, format, None)?;
+            let model =
+                kpe_node::geometry::CameraModel::new(info, params.lens, params.image_is_rectified)
+                    .map_err(|e| e.to_string())?;
+            let mut angles = Vec::with_capacity(out.rois * 2 * w * h);
+            for b in out.regions.chunks_exact(4) {
+                for axis in 0..2 {
+                    for i in 0..w {
+                        let u = kpe_node::encoding::grid_sample(
+                            b[0],
+                            b[2],
+                            d.width,
+                            i as u32,
+                            d.align_corners,
+                        );
+                        for j in 0..h {
+                            let v = kpe_node::encoding::grid_sample(
+                                b[1],
+                                b[3],
+                                d.height,
+                                j as u32,
+                                d.align_corners,
+                            );
+                            let (tx, ty) = model.ray(u, v).angles();
+                            angles.push(if axis == 0 { tx } else { ty } as f32);
+                        }
+                    }
+                }
+            }
+            Ok((out, angles))
+        };
+        let (out, angles) = py.detach(run).map_err(value_error)?;
+        let n = out.rois;
+        let dict = PyDict::new(py);
+        dict.set_item("index", shaped(py, out.index, &[n])?)?;
+        dict.set_item("regions", shaped(py, out.regions, &[n, 4])?)?;
+        if pad_to.is_none() {
+            dict.set_item("angles", shaped(py, angles, &[n, 2, w, h])?)?;
+            return Ok(dict);
+        }
+        let mut padded = vec![0.0f32; n * 2 * r * r];
+        let mut mask = vec![false; n * r * r];
+        for (k, src) in angles.chunks_exact(w * h).enumerate() {
+            for (i, row) in src.chunks_exact(h).enumerate() {
+                let at = k * r * r + i * r;
+                padded[at..at + h].copy_from_slice(row);
+            }
+        }
+        for m in mask.chunks_exact_mut(r * r) {
+            for i in 0..w {
+                m[i * r..i * r + h].fill(true);
+            }
+        }
+        dict.set_item("angles", shaped(py, padded, &[n, 2, r, r])?)?;
+        dict.set_item("mask", shaped(py, mask, &[n, r, r])?)?;
+        Ok(dict)
+    }
+
     /// As `encode`, with crops of `image` (an `(H, W[, C])` uint8 or uint16 array; its ROS
     /// encoding is `encoding`, by default mono8, mono16, rgb8 or rgba8 from its shape):
     /// `crops` holds the crops (`crops.format: image`), `tensors` the float32 tensors

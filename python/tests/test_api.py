@@ -145,3 +145,23 @@ def test_bad_boxes_and_images_raise_naming_the_problem(pinhole):
 def test_empty_boxes_give_empty_arrays(pinhole):
     out = kpe_node.Encoder({"mode": "both"}).encode(pinhole, np.zeros((0, 4)))
     assert out["sparse"].shape == (0, 80) and out["dense"].shape[0] == 0
+
+
+def test_dense_angles_in_the_paper_s_shapes(pinhole):
+    enc = kpe_node.Encoder({"dense.width": 6, "dense.height": 4, "lens": "pinhole"})
+    boxes = np.array([[100.0, 50.0, 300.0, 200.0]])
+    out = enc.dense_angles(pinhole, boxes)
+    assert out["angles"].shape == (1, 2, 6, 4)
+    # The paper's loaders: pixel centres of the grid, meshgrid(..., indexing='ij'), x first.
+    xs = 100.0 + (np.arange(6) + 0.5) * 200.0 / 6
+    ys = 50.0 + (np.arange(4) + 0.5) * 150.0 / 4
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    want = np.stack([np.arctan2(gx - 320.0, 500.0), np.arctan2(gy - 240.0, 480.0)])
+    np.testing.assert_allclose(out["angles"][0], want, atol=1e-7)
+    padded = enc.dense_angles(pinhole, boxes, pad_to=8)
+    assert padded["angles"].shape == (1, 2, 8, 8) and padded["mask"].shape == (1, 8, 8)
+    assert padded["mask"][0, :6, :4].all() and padded["mask"][0].sum() == 24
+    assert np.array_equal(padded["angles"][0, :, :6, :4], out["angles"][0])
+    assert not padded["angles"][0, :, 6:, :].any()
+    with pytest.raises(ValueError, match="pad_to 3"):
+        enc.dense_angles(pinhole, boxes, pad_to=3)
