@@ -1,5 +1,5 @@
-//! The Python package (`python/`, issue 31) is built from this checkout into the peers' venv
-//! and its pytest suite runs here, so `cargo test --release` covers it: the API and its
+//! The Python package (`python/`, issue 31) is built from this checkout into a venv of its own
+//! (`python/tests/requirements.txt`) and its pytest suite runs here, so `cargo test --release` covers it: the API and its
 //! errors, fork and spawn workers, every value and byte against `kpe_node replay`, and (with
 //! the `replay` feature) whole logs written as the command writes them.
 
@@ -43,7 +43,7 @@ fn install(python: &Path, root: &Path, maturin_args: &str) {
 #[test]
 fn the_python_package_builds_and_its_pytest_suite_passes() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let python = common::python();
+    let python = common::python_package_venv();
     // As the README installs it: no MCAP in the wheel, and it encodes.
     install(&python, &root, "");
     let smoke = Command::new(&python)

@@ -211,26 +211,32 @@ pub fn python() -> PathBuf {
     PYTHON
         .get_or_init(|| match std::env::var("KPE_PYTHON") {
             Ok(p) => PathBuf::from(p),
-            Err(_) => provision_venv(),
+            Err(_) => provision_venv("python-peers", "tests/requirements.txt"),
         })
         .clone()
 }
 
-fn provision_venv() -> PathBuf {
+/// The venv of the Python package's own suite (`python/tests/requirements.txt`: pytest, Ray,
+/// the MCAP decoders), apart from the peers' so that neither's packages can affect the other.
+pub fn python_package_venv() -> PathBuf {
+    provision_venv("python-package", "python/tests/requirements.txt")
+}
+
+/// A venv `target/tmp/NAME` with the packages of `requirements` (relative to the crate).
+fn provision_venv(name: &str, requirements: &str) -> PathBuf {
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let dir = root.join("python-peers");
+    let dir = root.join(name);
     let python = dir.join("bin/python");
     let stamp = dir.join("installed-requirements.txt");
-    let wanted = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/requirements.txt"),
-    )
-    .expect("tests/requirements.txt");
+    let requirements = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(requirements);
+    let wanted = std::fs::read_to_string(&requirements)
+        .unwrap_or_else(|e| panic!("{}: {e}", requirements.display()));
     let ready = || std::fs::read_to_string(&stamp).is_ok_and(|s| s == wanted) && python.exists();
     if ready() {
         return python;
     }
     std::fs::create_dir_all(&root).expect("target/tmp");
-    let lock = std::fs::File::create(root.join("python-peers.lock")).expect("lock file");
+    let lock = std::fs::File::create(root.join(format!("{name}.lock"))).expect("lock file");
     // SAFETY: flock on a file descriptor this function owns; released when `lock` closes.
     let locked = unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) };
     assert_eq!(locked, 0, "flock: {}", std::io::Error::last_os_error());
@@ -240,7 +246,8 @@ fn provision_venv() -> PathBuf {
     // Straight to stderr, past the test harness's capture: the one line a user sees.
     let _ = writeln!(
         std::io::stderr(),
-        "kpe_node tests: installing the Python peers (tests/requirements.txt) into {} once",
+        "kpe_node tests: installing {} into {} once",
+        requirements.display(),
         dir.display()
     );
     let _ = std::fs::remove_file(&stamp);
@@ -264,7 +271,7 @@ fn provision_venv() -> PathBuf {
                 "--disable-pip-version-check",
                 "-r",
             ])
-            .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/requirements.txt")),
+            .arg(&requirements),
     );
     std::fs::write(&stamp, &wanted).expect("write the venv's stamp");
     python
