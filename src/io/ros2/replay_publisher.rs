@@ -149,19 +149,19 @@ impl Ros2Replay {
     }
 }
 
+/// The encodings go out as the node's do (`RosOutput`); the replay adds its inputs and clock.
 impl Sink for Ros2Replay {
     fn name(&self) -> &'static str {
-        "ros2"
+        self.output.name()
     }
 
     fn write(
         &mut self,
-        _: &EncodedFrame,
-        _: &BlockView<'_>,
+        frame: &EncodedFrame,
+        view: &BlockView<'_>,
         cdr: &[u8],
     ) -> Result<(), OutputError> {
-        self.output.publish(cdr);
-        Ok(())
+        self.output.write(frame, view, cdr)
     }
 
     fn pass_input(&mut self, m: &InputMessage<'_>) -> Result<(), OutputError> {
