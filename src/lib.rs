@@ -18,3 +18,4 @@ pub mod pipeline;
 #[cfg(feature = "mcap")]
 pub mod render;
 pub mod synth;
+pub mod synth_compress;

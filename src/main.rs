@@ -9,6 +9,7 @@ use kpe_node::commands::{self, Failure};
 use kpe_node::config::{self, RosArgs};
 use kpe_node::io::shutdown::Shutdown;
 use kpe_node::io::wiring::Transports;
+use kpe_node::pipeline::compressed::Codec;
 use kpe_node::synth::{SynthCamera, SynthOptions};
 
 #[derive(Parser)]
@@ -184,6 +185,18 @@ struct SynthArgs {
     /// Also write rgb8 images.
     #[arg(long)]
     images: bool,
+    /// Write the images as sensor_msgs/CompressedImage on <topics.image>/compressed
+    /// (with --images): jpeg (quality 90, 4:2:0) or png.
+    #[arg(long, value_name = "jpeg|png", value_parser = parse_codec)]
+    compressed: Option<Codec>,
+}
+
+fn parse_codec(s: &str) -> Result<Codec, String> {
+    match s {
+        "jpeg" | "jpg" => Ok(Codec::Jpeg),
+        "png" => Ok(Codec::Png),
+        other => Err(format!("{other:?} is not jpeg or png")),
+    }
 }
 
 fn usage(message: &str) -> Failure {
@@ -306,7 +319,8 @@ fn synth(cli: &Cli, ros: &RosArgs, args: &SynthArgs) -> Result<(), Failure> {
         frames: args.frames,
         boxes: args.boxes,
         seed: args.seed,
-        images: args.images,
+        images: args.images || args.compressed.is_some(),
+        compressed: args.compressed,
         topic_camera_info: ros.remap(&p.topic_camera_info),
         topic_detections: ros.remap(&p.topic_detections),
         topic_image: ros.remap(&p.topic_image),

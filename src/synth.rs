@@ -8,13 +8,15 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::published_size;
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
+use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image, RegionOfInterest};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::vision_msgs::{
     BoundingBox2D, Detection2D, Detection2DArray, ObjectHypothesis, ObjectHypothesisWithPose,
     Point2D, Pose2D,
 };
-use crate::msgs::{self, CdrError};
+use crate::msgs::{self, CdrError, RosMessage};
+use crate::pipeline::compressed::Codec;
+use crate::synth_compress::compress;
 
 /// The built-in cameras.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -124,6 +126,8 @@ pub struct SynthOptions {
     pub boxes: u32,
     pub seed: u64,
     pub images: bool,
+    /// Images as `sensor_msgs/CompressedImage` on `<topic_image>/compressed`.
+    pub compressed: Option<Codec>,
     pub topic_camera_info: String,
     pub topic_detections: String,
     pub topic_image: String,
@@ -137,11 +141,21 @@ impl Default for SynthOptions {
             boxes: 12,
             seed: 1,
             images: false,
+            compressed: None,
             topic_camera_info: "/camera/camera_info".into(),
             topic_detections: "/detections".into(),
             topic_image: "/camera/image_raw".into(),
         }
     }
+}
+
+/// Why a frame could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error(transparent)]
+    Cdr(#[from] CdrError),
+    #[error("compressing an image: {0}")]
+    Compress(String),
 }
 
 /// One message of the log.
@@ -359,8 +373,31 @@ impl SynthLog {
         }
     }
 
+    /// The frame's image, raw or compressed.
+    fn image_message(&self, header: &Header, log_time: u64) -> Result<SynthMessage, SynthError> {
+        let image = self.image(header);
+        let (topic, type_name, data) = match self.o.compressed {
+            None => (
+                self.o.topic_image.clone(),
+                Image::TYPE_NAME,
+                msgs::encode(&image)?,
+            ),
+            Some(codec) => (
+                format!("{}/compressed", self.o.topic_image),
+                CompressedImage::TYPE_NAME,
+                msgs::encode(&compress(&image, codec).map_err(SynthError::Compress)?)?,
+            ),
+        };
+        Ok(SynthMessage {
+            topic,
+            type_name,
+            log_time,
+            data,
+        })
+    }
+
     /// The next frame's messages (camera info, image, detections), or `None` at the end.
-    pub fn next_frame(&mut self) -> Option<Result<Vec<SynthMessage>, CdrError>> {
+    pub fn next_frame(&mut self) -> Option<Result<Vec<SynthMessage>, SynthError>> {
         if self.frame >= self.o.frames {
             return None;
         }
@@ -378,12 +415,7 @@ impl SynthLog {
                 data: msgs::encode(&info)?,
             });
             if self.o.images {
-                out.push(SynthMessage {
-                    topic: self.o.topic_image.clone(),
-                    type_name: "sensor_msgs/msg/Image",
-                    log_time: stamp + 1_000_000,
-                    data: msgs::encode(&self.image(&header))?,
-                });
+                out.push(self.image_message(&header, stamp + 1_000_000)?);
             }
             out.push(SynthMessage {
                 topic: self.o.topic_detections.clone(),

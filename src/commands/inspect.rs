@@ -5,7 +5,9 @@ use std::path::Path;
 use super::CmdResult;
 use crate::io::mcap::{InputLog, LogFile};
 use crate::msgs::kpe_msgs::RoiEncodingArray;
+use crate::msgs::sensor_msgs::CompressedImage;
 use crate::msgs::{RosMessage, decode};
+use crate::pipeline::compressed::CompressedFormat;
 
 /// Top-level chunks that are complete, and the damage that stopped the scan, if any. Only
 /// opcodes are looked at: no record is parsed here. A chunk is at most `max_record_bytes`
@@ -56,6 +58,48 @@ struct ChannelStats {
     count: u64,
     first: u64,
     last: u64,
+    /// `sensor_msgs/CompressedImage` only: each format string seen, with its count (the
+    /// first few distinct ones), and the messages whose CDR did not decode.
+    formats: std::collections::BTreeMap<String, u64>,
+    undecodable: u64,
+}
+
+/// Distinct compressed formats listed per topic; more are counted under "(others)".
+const MAX_FORMATS: usize = 8;
+
+impl ChannelStats {
+    fn note_format(&mut self, data: &[u8]) {
+        let Ok(msg) = decode::<CompressedImage>(data) else {
+            self.undecodable += 1;
+            return;
+        };
+        let format = msg.format.as_str();
+        let key = match self.formats.contains_key(format) || self.formats.len() < MAX_FORMATS {
+            true => format,
+            false => "(others)",
+        };
+        *self.formats.entry(key.to_string()).or_default() += 1;
+    }
+
+    /// The formats line of a compressed image topic, as `inspect` prints it.
+    fn formats_line(&self) -> Option<String> {
+        if self.formats.is_empty() && self.undecodable == 0 {
+            return None;
+        }
+        let parse = |f: &str| match CompressedFormat::parse(f) {
+            Ok(p) => p.describe(),
+            Err(_) => "not decodable here".to_string(),
+        };
+        let mut parts: Vec<String> = self
+            .formats
+            .iter()
+            .map(|(f, n)| format!("{f:?} ({}) x{n}", parse(f)))
+            .collect();
+        if self.undecodable > 0 {
+            parts.push(format!("{} undecodable messages", self.undecodable));
+        }
+        Some(format!("    {} formats: {}", self.topic, parts.join(", ")))
+    }
 }
 
 pub fn run(path: &Path, max_record_bytes: usize) -> CmdResult {
@@ -105,6 +149,9 @@ fn scan_messages(file: &LogFile, max_record_bytes: usize) -> anyhow::Result<File
             });
         c.count += 1;
         c.last = m.log_time;
+        if c.type_name == CompressedImage::TYPE_NAME {
+            c.note_format(&m.data);
+        }
     }
     Ok(s)
 }
@@ -139,6 +186,9 @@ fn print_file(file: &LogFile, max_record_bytes: usize) -> anyhow::Result<()> {
             c.count,
             rate(c.count, c.last.saturating_sub(c.first))
         );
+    }
+    for line in s.channels.values().filter_map(ChannelStats::formats_line) {
+        println!("{line}");
     }
     Ok(())
 }

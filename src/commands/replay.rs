@@ -129,8 +129,8 @@ impl ReplaySummary {
         );
         if c.crops_no_image + c.crops_failed > 0 {
             println!(
-                "frames without crops: {} no matching image, {} image not croppable",
-                c.crops_no_image, c.crops_failed
+                "frames without crops: {} no matching image, {} image not croppable ({} compressed images did not decode)",
+                c.crops_no_image, c.crops_failed, c.images_undecodable
             );
         }
         if c.inputs_bad_payload + c.queue_drops + c.points_beyond_fold > 0 {

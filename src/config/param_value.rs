@@ -7,7 +7,7 @@ use serde_yaml::Value;
 use super::param_types::{OutputHistory, ParamError, QosInput, err};
 use crate::encoding::{Aspect, DenseLayout, EncodingKind, Interpolation, Outside, SparsePoints};
 use crate::geometry::LensMode;
-use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode};
+use crate::pipeline::{CameraInfoPolicy, CropFormat, ImageTransport, Mode};
 
 /// What a parameter accepts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -319,6 +319,13 @@ impl Choice for CameraInfoPolicy {
     const OPTIONS: &'static [(&'static str, Self)] = &[
         ("latest", CameraInfoPolicy::Latest),
         ("exact", CameraInfoPolicy::Exact),
+    ];
+}
+
+impl Choice for ImageTransport {
+    const OPTIONS: &'static [(&'static str, Self)] = &[
+        ("raw", ImageTransport::Raw),
+        ("compressed", ImageTransport::Compressed),
     ];
 }
 

@@ -292,6 +292,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Input image (only with crops)."
     ),
     row!(
+        "image_transport",
+        image_transport,
+        Kind::Choice,
+        START_UP,
+        "How images arrive, as image_transport names it: raw (sensor_msgs/Image on topics.image) or compressed (sensor_msgs/CompressedImage, JPEG or PNG, on <topics.image>/compressed)."
+    ),
+    row!(
         "topics.camera_info",
         topic_camera_info,
         TOPIC,
@@ -395,6 +402,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
         int(1024, 1 << 40),
         RUNTIME,
         "Largest input message or MCAP record accepted."
+    ),
+    row!(
+        "limits.max_image_pixels",
+        max_image_pixels,
+        int(1, 1 << 40),
+        RUNTIME,
+        "Most pixels a compressed image may decode to (width x height, read from its header before anything is allocated); a bigger one is a counted problem and its frame goes out without crops."
     ),
     row!(
         "use_sim_time",

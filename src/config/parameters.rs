@@ -6,7 +6,7 @@ use crate::encoding::{
     TensorNorm,
 };
 use crate::geometry::LensMode;
-use crate::pipeline::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
+use crate::pipeline::{CameraInfoPolicy, CropFormat, ImageTransport, Mode, PipelineConfig};
 
 /// All node parameters, with SPEC §5's defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,6 +51,8 @@ pub struct Parameters {
     pub max_frame_bytes: u64,
     /// The largest input message or MCAP record accepted.
     pub max_message_bytes: u64,
+    pub max_image_pixels: u64,
+    pub image_transport: ImageTransport,
     pub use_sim_time: bool,
     /// Write Foxglove image annotations of the ROIs next to the encodings.
     pub annotations_enabled: bool,
@@ -95,6 +97,9 @@ impl Default for Parameters {
             max_rois: 4096,
             max_frame_bytes: 256 * 1024 * 1024,
             max_message_bytes: 256 * 1024 * 1024,
+            // 8K UHD (7680 x 4320) and some margin.
+            max_image_pixels: 50_000_000,
+            image_transport: ImageTransport::Raw,
             use_sim_time: false,
             annotations_enabled: false,
         }
@@ -163,6 +168,8 @@ impl Parameters {
             max_rois: self.max_rois,
             max_frame_bytes: self.max_frame_bytes,
             max_message_bytes: self.max_message_bytes,
+            image_transport: self.image_transport,
+            max_image_pixels: self.max_image_pixels,
         }
     }
 }

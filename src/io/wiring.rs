@@ -45,6 +45,8 @@ pub struct Topics {
     pub camera_info: String,
     pub detections: String,
     pub image: String,
+    /// `<image>/compressed`, image_transport's compressed topic.
+    pub compressed_image: String,
     pub output: String,
     /// Foxglove image annotations of the output (`/kpe/annotations`).
     pub annotations: String,
@@ -58,6 +60,8 @@ impl Topics {
             camera_info: ros.remap(&p.topic_camera_info),
             detections: ros.remap(&p.topic_detections),
             image: ros.remap(&p.topic_image),
+            // image_transport remaps the base topic, then names the transport's topic.
+            compressed_image: format!("{}/compressed", ros.remap(&p.topic_image)),
             output: ros.remap(&p.topic_output),
             annotations: ros.remap("/kpe/annotations"),
             clock: ros.remap("/clock"),
@@ -70,6 +74,7 @@ impl Topics {
             Input::CameraInfo => &self.camera_info,
             Input::Detections => &self.detections,
             Input::Image => &self.image,
+            Input::CompressedImage => &self.compressed_image,
             Input::Clock => &self.clock,
         }
     }

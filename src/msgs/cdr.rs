@@ -5,8 +5,8 @@
 //! slices, and its sequences give serde no size hint, so nothing is pre-allocated from one.
 
 use byteorder::{BigEndian, LittleEndian};
-use serde::Serialize;
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Encapsulation identifiers of plain CDR (RTPS 9.4.2.12), by byte order.
@@ -42,6 +42,12 @@ pub fn encode_into<T: Serialize>(msg: &T, buf: &mut Vec<u8>) -> Result<(), CdrEr
 /// Deserialises a CDR payload (with its encapsulation header) of either byte order.
 /// Trailing bytes (alignment padding some writers add) are ignored.
 pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, CdrError> {
+    decode_borrowed(bytes)
+}
+
+/// Like [`decode`], for a type that borrows its strings and byte sequences from `bytes`
+/// (no copy, no allocation).
+pub fn decode_borrowed<'de, T: Deserialize<'de>>(bytes: &'de [u8]) -> Result<T, CdrError> {
     let (header, payload) = bytes
         .split_at_checked(4)
         .ok_or(CdrError::MissingHeader(bytes.len()))?;

@@ -17,7 +17,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod vision_msgs;
 
-pub use cdr::{CdrError, decode, encode, encode_into};
+pub use cdr::{CdrError, decode, decode_borrowed, encode, encode_into};
 
 /// A ROS 2 message type: its name and (through `schema`) its full definition.
 pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned {
@@ -39,6 +39,7 @@ ros_message! {
     sensor_msgs::RegionOfInterest => "sensor_msgs/msg/RegionOfInterest",
     sensor_msgs::CameraInfo => "sensor_msgs/msg/CameraInfo",
     sensor_msgs::Image => "sensor_msgs/msg/Image",
+    sensor_msgs::CompressedImage => "sensor_msgs/msg/CompressedImage",
     geometry_msgs::Point => "geometry_msgs/msg/Point",
     geometry_msgs::Quaternion => "geometry_msgs/msg/Quaternion",
     geometry_msgs::Pose => "geometry_msgs/msg/Pose",

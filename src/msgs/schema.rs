@@ -19,6 +19,7 @@ pub fn definition(type_name: &str) -> Option<&'static str> {
         "sensor_msgs/Image" => {
             "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\nuint8[] data\n"
         }
+        "sensor_msgs/CompressedImage" => "std_msgs/Header header\nstring format\nuint8[] data\n",
         "geometry_msgs/Point" => "float64 x\nfloat64 y\nfloat64 z\n",
         "geometry_msgs/Quaternion" => "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
         "geometry_msgs/Pose" => "Point position\nQuaternion orientation\n",

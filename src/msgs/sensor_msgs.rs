@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::builtin_interfaces::Time;
 use super::std_msgs::Header;
 
 /// `sensor_msgs/msg/RegionOfInterest`, in full-resolution pixels.
@@ -59,4 +60,23 @@ pub struct Image {
     pub step: u32,
     #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
+}
+
+/// `sensor_msgs/msg/CompressedImage`: `format` names the codec (`jpeg`, `png`, or as
+/// compressed_image_transport writes it, `"bgr8; jpeg compressed bgr8"`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    pub header: Header,
+    pub format: String,
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+
+/// A `CompressedImage` by reference, wherever its fields live.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompressedImageView<'a> {
+    pub stamp: Time,
+    pub frame_id: &'a str,
+    pub format: &'a str,
+    pub data: &'a [u8],
 }

@@ -42,6 +42,16 @@ pub enum CropFormat {
     Tensor,
 }
 
+/// How images arrive (`image_transport`, image_transport's transport names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ImageTransport {
+    /// `sensor_msgs/msg/Image` on `topics.image`.
+    #[default]
+    Raw,
+    /// `sensor_msgs/msg/CompressedImage` (JPEG or PNG) on `<topics.image>/compressed`.
+    Compressed,
+}
+
 /// Everything the pipeline needs to know, checked by whoever built it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PipelineConfig {
@@ -67,10 +77,17 @@ pub struct PipelineConfig {
     pub max_frame_bytes: u64,
     /// The largest input message accepted.
     pub max_message_bytes: u64,
+    pub image_transport: ImageTransport,
+    /// The most pixels a compressed image may decode to (checked before decoding).
+    pub max_image_pixels: u64,
 }
 
 impl PipelineConfig {
     pub fn crops_enabled(&self) -> bool {
         self.crops.is_some()
+    }
+    /// Whether crops are on and read from images of `transport`.
+    pub fn reads_images(&self, transport: ImageTransport) -> bool {
+        self.crops_enabled() && self.image_transport == transport
     }
 }

@@ -26,6 +26,9 @@ pub struct Counters {
     pub crops_no_image: u64,
     /// Frames published without crops: the image could not be cropped (encoding, layout).
     pub crops_failed: u64,
+    /// Compressed images that did not decode (corrupt, truncated, over the limits, a
+    /// format that is not what the data is); also in `inputs_bad_payload` and `crops_failed`.
+    pub images_undecodable: u64,
     /// Detection messages that could not be decoded.
     pub skipped_bad_payload: u64,
     /// Camera info or image messages that could not be decoded.
@@ -54,6 +57,7 @@ impl Counters {
             ("skipped_bad_calibration", self.skipped_bad_calibration),
             ("crops_no_image", self.crops_no_image),
             ("crops_failed", self.crops_failed),
+            ("images_undecodable", self.images_undecodable),
             ("skipped_bad_payload", self.skipped_bad_payload),
             ("inputs_bad_payload", self.inputs_bad_payload),
             ("queue_drops", self.queue_drops),

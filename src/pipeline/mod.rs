@@ -5,6 +5,7 @@
 
 mod annotations;
 mod assembler;
+pub mod compressed;
 mod config;
 mod counters;
 mod encoded_frame;
@@ -14,9 +15,9 @@ mod processor;
 
 pub use annotations::annotations_into;
 pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
-pub use config::{CameraInfoPolicy, CropFormat, Mode, PipelineConfig};
+pub use config::{CameraInfoPolicy, CropFormat, ImageTransport, Mode, PipelineConfig};
 pub use counters::Counters;
 pub use encoded_frame::{BlockSizes, BlockView, EncodedFrame, FrameBlocks, RoiRecord};
-pub use inputs::{HeldImage, INPUTS, InputRow, input_row};
+pub use inputs::{HeldImage, INPUTS, ImageError, InputRow, input_row};
 pub use problem::{Input, Problem};
 pub use processor::{CameraModelCache, EncodeError, Pipeline};

@@ -13,6 +13,8 @@ pub enum Input {
     CameraInfo,
     Detections,
     Image,
+    /// `sensor_msgs/CompressedImage` on `<topics.image>/compressed` (`image_transport: compressed`).
+    CompressedImage,
     /// `/clock` with `use_sim_time` (read by the ROS 2 front end, counted here).
     Clock,
 }
@@ -23,6 +25,7 @@ impl std::fmt::Display for Input {
             Input::CameraInfo => "camera info",
             Input::Detections => "detections",
             Input::Image => "image",
+            Input::CompressedImage => "compressed image",
             Input::Clock => "clock",
         })
     }

@@ -4,10 +4,11 @@
 use std::sync::Arc;
 
 use super::assembler::{AssembledFrame, FrameAssembler};
+use super::compressed::{DecodeLimits, ImageDecoder};
 use super::config::PipelineConfig;
 use super::counters::Counters;
 use super::encoded_frame::{BlockSizes, EncodedFrame, FrameBlocks};
-use super::inputs::HeldImage;
+use super::inputs::{HeldImage, ImageError, input_row};
 use super::problem::{Input, Problem};
 use crate::encoding::second_core::{HalfPanicked, SPLIT_MIN_BYTES, SecondCore, split_rois};
 use crate::encoding::{
@@ -16,7 +17,7 @@ use crate::encoding::{
 };
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 use thiserror::Error;
 
@@ -90,6 +91,8 @@ pub struct Pipeline {
     dense_second: DenseEncoder,
     crop_scratch_second: CropScratch,
     second_core: Option<Option<SecondCore>>,
+    /// Compressed images' decoder, with its buffers.
+    decoder: ImageDecoder,
     /// Crops to tensors, when `crops.format` is tensor.
     tensors: Option<TensorWriter>,
     /// The regions the encodings describe, one per ROI.
@@ -118,6 +121,7 @@ impl Pipeline {
             dense: DenseEncoder::new(),
             crop_scratch: CropScratch::for_isa(config.encoding.isa),
             dense_second: DenseEncoder::new(),
+            decoder: ImageDecoder::default(),
             crop_scratch_second: CropScratch::for_isa(config.encoding.isa),
             second_core: None,
             tensors: config.crop_tensor.map(TensorWriter::new),
@@ -189,7 +193,7 @@ impl Pipeline {
         self.assembler.set_fallback_camera_info(info);
     }
 
-    fn bad_payload(&mut self, input: Input, e: msgs::CdrError) {
+    fn bad_payload(&mut self, input: Input, e: impl std::fmt::Display) {
         self.last_problem = Some(Problem::Undecodable {
             input,
             reason: e.to_string(),
@@ -213,9 +217,10 @@ impl Pipeline {
     /// nothing else changes. An image is only read as far as its header, and decoded when a
     /// frame that needs it is emitted; without crops it is counted and set aside.
     pub fn push(&mut self, input: Input, bytes: &[u8], log_time: u64) {
-        if input == Input::Image {
+        if matches!(input, Input::Image | Input::CompressedImage) {
             self.counters.images_in += 1;
-            if !self.config.crops_enabled() {
+            // Crops off, or images of the other transport (`image_transport`).
+            if !input_row(input).is_some_and(|r| (r.wanted)(&self.config)) {
                 return;
             }
         }
@@ -228,6 +233,10 @@ impl Pipeline {
             Input::Detections => msgs::decode(bytes).map(|m| self.push_detections(m, log_time)),
             Input::Image => HeldImage::from_cdr(bytes)
                 .map(|image| self.assembler.push_image(image, &mut self.counters)),
+            Input::CompressedImage => msgs::decode(bytes).map(|image| {
+                let held = HeldImage::Compressed(image);
+                self.assembler.push_image(held, &mut self.counters)
+            }),
             // Not the pipeline's: the ROS 2 front end reads `/clock` itself.
             Input::Clock => Ok(()),
         };
@@ -269,6 +278,20 @@ impl Pipeline {
         }
         if self.config.crops_enabled() {
             let held = HeldImage::Decoded(img);
+            self.assembler.push_image(held, &mut self.counters);
+        }
+    }
+
+    /// A compressed image decoded from CDR by a transport (its pixels are decoded when a
+    /// frame that needs them is emitted).
+    pub fn push_compressed_image(&mut self, img: CompressedImage) {
+        self.counters.images_in += 1;
+        if !self.fits(Input::CompressedImage, img.data.len()) {
+            self.refuse(Input::CompressedImage);
+            return;
+        }
+        if self.config.crops_enabled() {
+            let held = HeldImage::Compressed(img);
             self.assembler.push_image(held, &mut self.counters);
         }
     }
@@ -382,6 +405,9 @@ impl Pipeline {
             } else {
                 self.crops(img, blocks.crops);
             }
+        }
+        if let Some(img) = prepared.image {
+            self.decoder.give_back(img);
         }
         self.counters.frames_out += 1;
         self.counters.rois_encoded += self.boxes.len() as u64;
@@ -508,12 +534,23 @@ impl Pipeline {
     /// The frame's image, decoded now; one that does not decode is counted (an undecodable
     /// input, and a frame without crops) and the frame goes out without crops.
     fn decode_held(&mut self, held: HeldImage) -> Option<Image> {
-        match held.into_image() {
+        let input = match held {
+            HeldImage::Compressed(_) => Input::CompressedImage,
+            _ => Input::Image,
+        };
+        let limits = DecodeLimits {
+            max_pixels: self.config.max_image_pixels,
+            max_bytes: self.config.max_message_bytes,
+        };
+        match held.into_image(&mut self.decoder, limits) {
             Ok(image) => Some(image),
             Err(e) => {
                 self.counters.inputs_bad_payload += 1;
                 self.counters.crops_failed += 1;
-                self.bad_payload(Input::Image, e);
+                if matches!(e, ImageError::Decode(_)) {
+                    self.counters.images_undecodable += 1;
+                }
+                self.bad_payload(input, e);
                 None
             }
         }

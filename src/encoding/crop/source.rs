@@ -52,6 +52,17 @@ impl PixelFormat {
         })
     }
     /// Channels per pixel.
+    /// The `sensor_msgs/Image` encoding of this format.
+    pub fn encoding_name(self) -> &'static str {
+        match self {
+            PixelFormat::Mono8 => "mono8",
+            PixelFormat::Mono16 => "mono16",
+            PixelFormat::Rgb8 => "rgb8",
+            PixelFormat::Bgr8 => "bgr8",
+            PixelFormat::Rgba8 => "rgba8",
+            PixelFormat::Bgra8 => "bgra8",
+        }
+    }
     pub fn channels(self) -> usize {
         match self {
             PixelFormat::Mono8 | PixelFormat::Mono16 => 1,

@@ -7,15 +7,14 @@ use std::path::Path;
 use thiserror::Error;
 
 use super::{QosProfile, Ros2McapWriter, WriterError};
-use crate::msgs::CdrError;
-use crate::synth::{SynthLog, SynthOptions};
+use crate::synth::{SynthError, SynthLog, SynthOptions};
 
 #[derive(Debug, Error)]
 pub enum SynthLogError {
     #[error(transparent)]
     Writer(#[from] WriterError),
     #[error("synthetic message: {0}")]
-    Message(#[from] CdrError),
+    Message(#[from] SynthError),
 }
 
 /// Writes the synthetic log of `o` to `out`; returns the number of messages.

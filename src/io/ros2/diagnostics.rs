@@ -250,6 +250,7 @@ fn encoding_status(
         kv("boxes dropped: over limits", c.boxes_over_limit),
         kv("frames without crops: no image", c.crops_no_image),
         kv("frames without crops: not croppable", c.crops_failed),
+        kv("compressed images undecodable", c.images_undecodable),
     ];
     status(level, "encoding", node, message, values)
 }

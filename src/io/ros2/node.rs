@@ -33,7 +33,7 @@ use crate::msgs::RosMessage;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::vision_msgs::Detection2DArray;
 use crate::pipeline::{INPUTS, Input, Pipeline, Problem, input_row};
@@ -129,6 +129,8 @@ struct Inputs {
     info: Subscription<CameraInfo>,
     detections: Subscription<Detection2DArray>,
     image: Option<Subscription<Image>>,
+    /// `<image>/compressed` with `image_transport: compressed`.
+    compressed_image: Option<Subscription<CompressedImage>>,
     /// `/clock` with `use_sim_time` (kpe_node's own: ros2-client's built-in one has the
     /// type `builtin_interfaces/Time`, which no ROS 2 clock publisher offers).
     clock: Option<Subscription<Clock>>,
@@ -142,7 +144,7 @@ impl Inputs {
         let config = params.pipeline_config();
         let ty = |input| input_row(input).map_or("", |r| r.type_name);
         let wanted = |input| input_row(input).is_some_and(|r| (r.wanted)(&config));
-        let image = Input::Image;
+        let (image, compressed) = (Input::Image, Input::CompressedImage);
         Ok(Self {
             info: graph.subscription(
                 topics.input(Input::CameraInfo),
@@ -155,7 +157,11 @@ impl Inputs {
                 qos.clone(),
             )?,
             image: match wanted(image) {
-                true => Some(graph.subscription(topics.input(image), ty(image), qos)?),
+                true => Some(graph.subscription(topics.input(image), ty(image), qos.clone())?),
+                false => None,
+            },
+            compressed_image: match wanted(compressed) {
+                true => Some(graph.subscription(topics.input(compressed), ty(compressed), qos)?),
                 false => None,
             },
             // Best effort, as ROS 2's clock QoS: it takes reliable publishers too.
@@ -331,6 +337,22 @@ impl NodeState {
             Err(e) => self
                 .pipeline
                 .note_undecodable(Input::Image, format!("{e:?}")),
+        }
+        self.emit()
+    }
+
+    fn on_compressed_image(
+        &mut self,
+        r: ReadResult<(CompressedImage, MessageInfo)>,
+    ) -> Result<(), NodeError> {
+        if !self.admits(Input::CompressedImage, &r) {
+            return Ok(());
+        }
+        match r {
+            Ok((m, _)) => self.pipeline.push_compressed_image(m),
+            Err(e) => self
+                .pipeline
+                .note_undecodable(Input::CompressedImage, format!("{e:?}")),
         }
         self.emit()
     }
@@ -615,6 +637,11 @@ async fn serve(
         None => futures::stream::pending().right_stream(),
     };
     let mut img_stream = std::pin::pin!(img_stream);
+    let jpeg_stream = match &inputs.compressed_image {
+        Some(s) => s.async_stream().left_stream(),
+        None => futures::stream::pending().right_stream(),
+    };
+    let mut jpeg_stream = std::pin::pin!(jpeg_stream);
     let clock_stream = match &inputs.clock {
         Some(s) => s.async_stream().left_stream(),
         None => futures::stream::pending().right_stream(),
@@ -626,6 +653,7 @@ async fn serve(
             Some(r) = info_stream.next() => state.on_info(r)?,
             Some(r) = det_stream.next() => state.on_detections(r)?,
             Some(r) = img_stream.next() => state.on_image(r)?,
+            Some(r) = jpeg_stream.next() => state.on_compressed_image(r)?,
             Some(r) = clock_stream.next() => state.on_clock(r),
             Some(call) = live.calls.next() => {
                 let shutdown = &*live.shutdown;

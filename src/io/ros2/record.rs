@@ -21,7 +21,7 @@ use crate::io::wiring::Topics;
 use crate::msgs::RosMessage;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 use crate::pipeline::INPUTS;
 
@@ -70,6 +70,7 @@ struct Subs {
     infos: Vec<(usize, Subscription<CameraInfo>)>,
     dets: Vec<(usize, Subscription<Detection2DArray>)>,
     images: Vec<(usize, Subscription<Image>)>,
+    compressed: Vec<(usize, Subscription<CompressedImage>)>,
     outputs: Vec<(usize, Subscription<RoiEncodingArray>)>,
     diags: Vec<(usize, Subscription<DiagnosticArray>)>,
 }
@@ -81,6 +82,9 @@ impl Subs {
         self.infos.iter().for_each(|(i, s)| all.push(stream(s, *i)));
         self.dets.iter().for_each(|(i, s)| all.push(stream(s, *i)));
         self.images
+            .iter()
+            .for_each(|(i, s)| all.push(stream(s, *i)));
+        self.compressed
             .iter()
             .for_each(|(i, s)| all.push(stream(s, *i)));
         self.outputs
@@ -168,6 +172,9 @@ fn subscribe(
         CameraInfo::TYPE_NAME => subs.infos.push((idx, graph.subscription(topic, ty, qos)?)),
         Detection2DArray::TYPE_NAME => subs.dets.push((idx, graph.subscription(topic, ty, qos)?)),
         Image::TYPE_NAME => subs.images.push((idx, graph.subscription(topic, ty, qos)?)),
+        CompressedImage::TYPE_NAME => subs
+            .compressed
+            .push((idx, graph.subscription(topic, ty, qos)?)),
         RoiEncodingArray::TYPE_NAME => subs
             .outputs
             .push((idx, graph.subscription(topic, ty, qos)?)),
