@@ -83,3 +83,57 @@ fn warm_pipeline_allocates_nothing_per_frame() {
         assert_eq!(pipe.counters().frames_out, 20);
     }
 }
+
+/// A 1242 x 375 rgb8 picture of the test camera's size, as JPEG or PNG.
+fn compressed_picture(codec: kpe_node::pipeline::compressed::Codec) -> (String, Vec<u8>) {
+    let info = common::camera_info();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let data = (0..w * h * 3).map(|i| ((i * 7) % 251) as u8).collect();
+    let image = kpe_node::msgs::sensor_msgs::Image {
+        height: h as u32,
+        width: w as u32,
+        encoding: "rgb8".into(),
+        step: (w * 3) as u32,
+        data,
+        ..Default::default()
+    };
+    let c = kpe_node::synth_compress::compress(&image, codec).expect("compress");
+    (c.format, c.data)
+}
+
+#[test]
+fn warm_jpeg_frames_decode_without_allocating() {
+    use kpe_node::msgs::sensor_msgs::CompressedImage;
+    use kpe_node::pipeline::compressed::Codec;
+    let mut p = Parameters::default();
+    p.set_from_str("crops.enabled", "true").expect("crops");
+    p.set_from_str("image_transport", "compressed").expect("transport");
+    let mut pipe = Pipeline::new(&p.pipeline_config());
+    let (format, jpeg) = compressed_picture(Codec::Jpeg);
+    let mut info = common::camera_info();
+    info.roi = Default::default();
+    let mut buf = Vec::new();
+    for i in 0..12 {
+        let mut det = common::detections();
+        det.header.stamp.sec += i;
+        let mut inf = info.clone();
+        inf.header.stamp = det.header.stamp;
+        let header = inf.header.clone();
+        let image = CompressedImage {
+            header,
+            format: format.clone(),
+            data: jpeg.clone(),
+        };
+        pipe.push_camera_info(inf);
+        pipe.push_compressed_image(image);
+        pipe.push_detections(det, i as u64);
+        // The image is decoded inside `next_frame`: warm frames may not allocate there.
+        ARMED.with(|a| a.set(i >= 2));
+        let frame = pipe.next_frame().expect("frame");
+        assert!(frame.crop_format.is_some(), "frame {i} has crops");
+        frame.write_cdr(&mut buf);
+        ARMED.with(|a| a.set(false));
+    }
+    assert_eq!(ALLOCS.with(Cell::get), 0, "allocations in warm JPEG frames");
+    assert_eq!(pipe.counters().images_undecodable, 0);
+}

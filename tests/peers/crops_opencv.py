@@ -1,7 +1,12 @@
 """The region and crop recipes checked against OpenCV itself (opencv-python-headless).
 
-    crops_opencv.py make IN.mcap RECIPE        random images (rgb8, bgr8, mono8) and boxes
+    crops_opencv.py make IN.mcap RECIPE [jpeg|png]  random images (rgb8, bgr8, mono8) and
+                                                    boxes; with a codec, the images go as
+                                                    compressed_image_transport sends them
     crops_opencv.py check IN.mcap OUT.mcap RECIPE [TENSORS.npz]
+
+A compressed image is decoded here by OpenCV (`imdecode`, libjpeg-turbo / libpng), then
+cropped by OpenCV as a raw one is.
 
 RECIPE is one of the settings the test runs kpe_node with (see RECIPES). For every ROI
 the region is rebuilt here from the detection (an f64 model of SPEC section 3, "The region"),
@@ -26,7 +31,7 @@ import numpy as np
 from mcap_ros2.reader import read_ros2_messages
 from mcap_ros2.writer import Writer
 
-from ros_defs import CAMERA_INFO, DETECTION_2D_ARRAY, IMAGE, sinusoids
+from ros_defs import CAMERA_INFO, COMPRESSED_IMAGE, DETECTION_2D_ARRAY, IMAGE, sinusoids
 
 IDENTITY = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
 GRID = 32  # crop and dense grid (W = H); the test's parameters say the same
@@ -99,7 +104,20 @@ def det(i, cx, cy, sx, sy):
             "id": str(i)}
 
 
-def make(path, recipe):
+def compressed(im, img, codec, i):
+    """`im` as compressed_image_transport sends it: colour encoded from BGR, the format
+    naming the original encoding; every third frame names only the codec (cv_bridge)."""
+    enc = im["encoding"]
+    bgr = img[..., ::-1] if enc == "rgb8" else img
+    args = [cv2.IMWRITE_JPEG_QUALITY, [60, 85, 95][i % 3]] if codec == "jpeg" else []
+    ok, data = cv2.imencode("." + ("jpg" if codec == "jpeg" else "png"), np.ascontiguousarray(bgr), args)
+    assert ok
+    wire = "mono8" if enc == "mono8" else "bgr8"
+    fmt = codec if i % 3 == 0 and enc != "rgb8" else f"{enc}; {codec} compressed {wire}"
+    return {"header": im["header"], "format": fmt, "data": data.tobytes()}
+
+
+def make(path, recipe, codec=None):
     """Noise images with lattice boxes where the recipe's region is a square kept whole;
     smooth images with random boxes otherwise (a clipped region leaves the lattice)."""
     _, scale, outside, _ = RECIPES[recipe]
@@ -108,6 +126,7 @@ def make(path, recipe):
         w = Writer(f)
         s_info = w.register_msgdef("sensor_msgs/msg/CameraInfo", CAMERA_INFO)
         s_img = w.register_msgdef("sensor_msgs/msg/Image", IMAGE)
+        s_cmp = w.register_msgdef("sensor_msgs/msg/CompressedImage", COMPRESSED_IMAGE)
         s_det = w.register_msgdef("vision_msgs/msg/Detection2DArray", DETECTION_2D_ARRAY)
         for i in range(12):
             enc = ENCODINGS[i % 3]
@@ -125,7 +144,11 @@ def make(path, recipe):
             boxes += [area_box(rng, iw, ih) for _ in range(4)]
             d = {"header": {"stamp": stamp, "frame_id": "cam"}, "detections": [det(k, *b) for k, b in enumerate(boxes)]}
             w.write_message("/camera/camera_info", s_info, info, log_time=t, publish_time=t, sequence=i)
-            w.write_message("/camera/image_raw", s_img, im, log_time=t, publish_time=t, sequence=i)
+            if codec:
+                w.write_message("/camera/image_raw/compressed", s_cmp, compressed(im, img, codec, i),
+                                log_time=t, publish_time=t, sequence=i)
+            else:
+                w.write_message("/camera/image_raw", s_img, im, log_time=t, publish_time=t, sequence=i)
             w.write_message("/detections", s_det, d, log_time=t + 1000, publish_time=t + 1000, sequence=i)
         w.finish()
 
@@ -195,6 +218,20 @@ def read(path):
     return out
 
 
+def frame_image(msgs):
+    """(pixels H x W x C, encoding) of a frame's image, raw or decoded by OpenCV."""
+    if "/camera/image_raw" in msgs:
+        im = msgs["/camera/image_raw"]
+        ch = 1 if im.encoding == "mono8" else 3
+        return np.frombuffer(bytes(im.data), np.uint8).reshape(im.height, im.width, ch), im.encoding
+    c = msgs["/camera/image_raw/compressed"]
+    img = cv2.imdecode(np.frombuffer(bytes(c.data), np.uint8), cv2.IMREAD_UNCHANGED)
+    named = c.format.split(";")[0].strip() if ";" in c.format else ("mono8" if img.ndim == 2 else "bgr8")
+    if named == "rgb8":
+        img = img[..., ::-1]
+    return img.reshape(img.shape[0], img.shape[1], -1), named
+
+
 def check(inp, outp, recipe, tensors_path=None):
     area = RECIPES[recipe][3] == "area"
     frames_in, frames_out = read(inp), read(outp)
@@ -202,17 +239,17 @@ def check(inp, outp, recipe, tensors_path=None):
     stats = {"rois": 0, "crop_max": 0, "enc_err": 0.0, "tensor_err": 0.0, "tensor_cv_err": 0.0,
              "beyond": 0, "differ": 0, "tensors": 0}
     for key, msgs in sorted(frames_in.items()):
-        info, im, dets = msgs["/camera/camera_info"], msgs["/camera/image_raw"], msgs["/detections"]
+        info, dets = msgs["/camera/camera_info"], msgs["/detections"]
         enc = frames_out[key]["/kpe/encodings"]
-        ch = 1 if im.encoding == "mono8" else 3
-        img = np.frombuffer(bytes(im.data), np.uint8).reshape(im.height, im.width, ch)
+        img, encoding = frame_image(msgs)
+        ih, iw, ch = img.shape
         want = []
         for d in dets.detections:
             is_area = int(d.id) >= 10
             if is_area != area:
                 continue
             b = (d.bbox.center.position.x, d.bbox.center.position.y, d.bbox.size_x, d.bbox.size_y)
-            r = region(b, im.width, im.height, recipe)
+            r = region(b, iw, ih, recipe)
             if r is not None:
                 want.append((d.id, r))
         got = [r for r in enc.rois if (int(r.id) >= 10) == area]
@@ -236,14 +273,14 @@ def check(inp, outp, recipe, tensors_path=None):
             if t is not None:
                 index = [k for k, x in enumerate(enc.rois) if x.id == rid][0]
                 ten = t[index]
-                mine = normalised(ours, im.encoding)
+                mine = normalised(ours, encoding)
                 e = float(np.abs(ten - mine).max())
                 assert e <= 1e-5, ("tensor vs message crop", key, rid, e)
                 # Against OpenCV's crop: 1e-5 where the crops agree, one grey level where not.
                 std = np.array([STD[0]] if ch == 1 else STD).reshape(-1, 1, 1)
-                rgb_diff = diff[..., ::-1] if im.encoding == "bgr8" else diff
+                rgb_diff = diff[..., ::-1] if encoding == "bgr8" else diff
                 slack = rgb_diff.transpose(2, 0, 1) / (255.0 * std)
-                e_cv = float((np.abs(ten - normalised(cv, im.encoding)) - slack).max())
+                e_cv = float((np.abs(ten - normalised(cv, encoding)) - slack).max())
                 assert e_cv <= 1e-5, ("tensor vs OpenCV crop", key, rid, e_cv)
                 stats["tensor_err"] = max(stats["tensor_err"], e)
                 stats["tensor_cv_err"] = max(stats["tensor_cv_err"], e_cv)
@@ -260,6 +297,6 @@ def check(inp, outp, recipe, tensors_path=None):
 
 if __name__ == "__main__":
     if sys.argv[1] == "make":
-        make(sys.argv[2], sys.argv[3])
+        make(sys.argv[2], sys.argv[3], *sys.argv[4:5])
     else:
         check(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5] if len(sys.argv) > 5 else None)

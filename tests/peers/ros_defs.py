@@ -23,6 +23,12 @@ IMAGE = (
     + SEP + "MSG: builtin_interfaces/Time\n" + TIME
 )
 
+COMPRESSED_IMAGE = (
+    "std_msgs/Header header\nstring format\nuint8[] data\n"
+    + SEP + "MSG: std_msgs/Header\n" + HEADER
+    + SEP + "MSG: builtin_interfaces/Time\n" + TIME
+)
+
 DETECTION_2D_ARRAY = (
     "std_msgs/Header header\nDetection2D[] detections\n"
     + SEP + "MSG: std_msgs/Header\n" + HEADER

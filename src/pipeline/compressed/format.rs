@@ -31,18 +31,19 @@ impl CompressedFormat {
             None => (None, format.trim()),
         };
         let codec_word = rest.split_whitespace().next().unwrap_or("");
-        let codec = match codec_word.to_ascii_lowercase().as_str() {
-            "jpeg" | "jpg" => Codec::Jpeg,
-            "png" => Codec::Png,
-            _ => return Err(unknown()),
+        let is = |name: &str| codec_word.eq_ignore_ascii_case(name);
+        let codec = if is("jpeg") || is("jpg") {
+            Codec::Jpeg
+        } else if is("png") {
+            Codec::Png
+        } else {
+            return Err(unknown());
         };
         // After the codec only "compressed <fmt>" may follow (compressedDepth is another
         // transport, with another layout).
         let mut words = rest.split_whitespace().skip(1);
-        if let Some(w) = words.next() {
-            if w != "compressed" {
-                return Err(unknown());
-            }
+        if words.next().is_some_and(|w| w != "compressed") {
+            return Err(unknown());
         }
         let pixels = match pixfmt {
             None | Some("") => None,

@@ -33,6 +33,22 @@ impl JpegDecoder {
         limits: DecodeLimits,
         out: &mut Image,
     ) -> Result<PixelFormat, DecodeError> {
+        let decoded = self.decode_with_handle(data, named, limits, out);
+        if decoded.is_err() {
+            // libjpeg leaves a handle mid-stream after an error (the next image then fails
+            // with "two SOI markers"): the next one gets a fresh handle.
+            self.handle = None;
+        }
+        decoded
+    }
+
+    fn decode_with_handle(
+        &mut self,
+        data: &[u8],
+        named: Option<PixelFormat>,
+        limits: DecodeLimits,
+        out: &mut Image,
+    ) -> Result<PixelFormat, DecodeError> {
         let tj = match &mut self.handle {
             Some(tj) => tj,
             slot => {
