@@ -107,7 +107,8 @@ fn warm_jpeg_frames_decode_without_allocating() {
     use kpe_node::pipeline::compressed::Codec;
     let mut p = Parameters::default();
     p.set_from_str("crops.enabled", "true").expect("crops");
-    p.set_from_str("image_transport", "compressed").expect("transport");
+    p.set_from_str("image_transport", "compressed")
+        .expect("transport");
     let mut pipe = Pipeline::new(&p.pipeline_config());
     let (format, jpeg) = compressed_picture(Codec::Jpeg);
     let mut info = common::camera_info();

@@ -63,14 +63,22 @@ fn decoded_pixels_are_opencvs() {
             .unwrap_or_else(|e| panic!("{file}: {e}"));
         let (ch, bytes) = layout(&image.encoding);
         assert_eq!(
-            (u64::from(image.width), u64::from(image.height), ch, 8 * bytes),
+            (
+                u64::from(image.width),
+                u64::from(image.height),
+                ch,
+                8 * bytes
+            ),
             (num("width"), num("height"), num("channels"), num("bits")),
             "{file}: {}",
             image.encoding
         );
         assert_eq!(image.data.len(), want.len(), "{file}");
         if codec == "png" {
-            assert!(image.data == want, "{file}: PNG pixels differ from OpenCV's");
+            assert!(
+                image.data == want,
+                "{file}: PNG pixels differ from OpenCV's"
+            );
             pngs += 1;
         } else {
             let close = image
@@ -87,7 +95,9 @@ fn decoded_pixels_are_opencvs() {
         decoder.give_back(image);
     }
     assert_eq!((jpegs, pngs), (16, 10));
-    println!("{jpegs} JPEGs (worst: {worst_share:.6} of samples within 1 of OpenCV), {pngs} PNGs identical");
+    println!(
+        "{jpegs} JPEGs (worst: {worst_share:.6} of samples within 1 of OpenCV), {pngs} PNGs identical"
+    );
 }
 
 /// (peer recipe, roi.aspect, roi.scale, roi.outside, crops.interpolation)
@@ -145,7 +155,10 @@ fn a_rosbag2_folder_of_compressed_images_replays_with_crops() {
     let stdout = replay_compressed(&bag, &out, &RECIPES[0]);
     assert!(stdout.contains("12 frames in, 12 encoded"), "{stdout}");
     let inner = bag.join("bag.mcap");
-    let log = common::run_peer("crops_opencv.py", &["check", s(&inner), s(&out), RECIPES[0].0]);
+    let log = common::run_peer(
+        "crops_opencv.py",
+        &["check", s(&inner), s(&out), RECIPES[0].0],
+    );
     assert!(log.contains("ok bicubic_clip: "), "{log}");
 }
 
@@ -176,7 +189,11 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         c ^= u32::from(b);
         for _ in 0..8 {
-            c = if c & 1 == 1 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 == 1 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
         }
     }
     !c
@@ -204,7 +221,11 @@ fn hostile_images(jpeg: &[u8], png: &[u8]) -> Vec<(&'static str, String, Vec<u8>
         ("a JPEG claiming 65535 x 65535", "jpeg".into(), huge_jpeg),
         ("a PNG claiming 65535 x 65535", "png".into(), huge_png),
         ("zero bytes", "jpeg".into(), Vec::new()),
-        ("a JPEG named png", "bgr8; png compressed bgr8".into(), jpeg.to_vec()),
+        (
+            "a JPEG named png",
+            "bgr8; png compressed bgr8".into(),
+            jpeg.to_vec(),
+        ),
         ("a PNG named jpeg", "jpeg".into(), png.to_vec()),
         ("a codec no one decodes", "tiff".into(), png.to_vec()),
     ]
@@ -212,8 +233,14 @@ fn hostile_images(jpeg: &[u8], png: &[u8]) -> Vec<(&'static str, String, Vec<u8>
 
 fn rss_kib() -> u64 {
     let status = std::fs::read_to_string("/proc/self/status").expect("status");
-    let line = status.lines().find(|l| l.starts_with("VmRSS:")).expect("VmRSS");
-    line.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("kB")
+    let line = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .expect("VmRSS");
+    line.split_whitespace()
+        .nth(1)
+        .and_then(|v| v.parse().ok())
+        .expect("kB")
 }
 
 #[test]
@@ -223,12 +250,23 @@ fn hostile_images_are_counted_and_their_frames_go_out_without_crops() {
     let png = compress(&image, Codec::Png).expect("png").data;
     let mut p = Parameters::default();
     p.set_from_str("crops.enabled", "true").expect("crops");
-    p.set_from_str("image_transport", "compressed").expect("transport");
+    p.set_from_str("image_transport", "compressed")
+        .expect("transport");
     let mut pipe = Pipeline::new(&p.pipeline_config());
     let good = |format: &str, data: &[u8]| (String::from(format), data.to_vec());
-    let mut frames = vec![("good JPEG", good("jpeg", &jpeg)), ("good PNG", good("png", &png))];
-    frames.extend(hostile_images(&jpeg, &png).into_iter().map(|(l, f, d)| (l, (f, d))));
-    frames.push(("good JPEG after them", good("rgb8; jpeg compressed bgr8", &jpeg)));
+    let mut frames = vec![
+        ("good JPEG", good("jpeg", &jpeg)),
+        ("good PNG", good("png", &png)),
+    ];
+    frames.extend(
+        hostile_images(&jpeg, &png)
+            .into_iter()
+            .map(|(l, f, d)| (l, (f, d))),
+    );
+    frames.push((
+        "good JPEG after them",
+        good("rgb8; jpeg compressed bgr8", &jpeg),
+    ));
     let rss_before = rss_kib();
     for (i, (label, (format, data))) in frames.into_iter().enumerate() {
         let mut det = common::detections();
@@ -238,21 +276,40 @@ fn hostile_images_are_counted_and_their_frames_go_out_without_crops() {
         let mut header = info.header.clone();
         header.frame_id = "cam".into();
         pipe.push_camera_info(info);
-        pipe.push_compressed_image(CompressedImage { header, format, data });
+        pipe.push_compressed_image(CompressedImage {
+            header,
+            format,
+            data,
+        });
         pipe.push_detections(det, i as u64);
         let undecodable = pipe.counters().images_undecodable;
-        let frame = pipe.next_frame().unwrap_or_else(|| panic!("{label}: no frame"));
+        let frame = pipe
+            .next_frame()
+            .unwrap_or_else(|| panic!("{label}: no frame"));
         assert_eq!(frame.num_rois(), 3, "{label}");
         let hostile = !label.starts_with("good");
-        assert_eq!(frame.crop_format.is_none(), hostile, "{label}: crops {:?}", pipe.last_problem);
+        assert_eq!(
+            frame.crop_format.is_none(),
+            hostile,
+            "{label}: crops {:?}",
+            pipe.last_problem
+        );
         let counted = pipe.counters().images_undecodable - undecodable;
-        assert_eq!(counted, u64::from(hostile), "{label}: {:?}", pipe.last_problem);
+        assert_eq!(
+            counted,
+            u64::from(hostile),
+            "{label}: {:?}",
+            pipe.last_problem
+        );
         if hostile {
             println!("{label}: {}", pipe.last_problem.as_ref().expect("problem"));
         }
     }
     let c = pipe.counters();
-    assert_eq!((c.frames_out, c.images_undecodable, c.crops_failed), (11, 8, 8));
+    assert_eq!(
+        (c.frames_out, c.images_undecodable, c.crops_failed),
+        (11, 8, 8)
+    );
     let grown = rss_kib().saturating_sub(rss_before);
     assert!(grown < 64 * 1024, "RSS grew by {grown} KiB");
 }

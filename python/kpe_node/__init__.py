@@ -11,6 +11,11 @@ from ._kpe_node import Camera, Encoder, __version__
 
 __all__ = ["Camera", "Encoder", "__version__"]
 
+if hasattr(_kpe_node, "decode_image"):
+    from ._kpe_node import decode_image
+
+    __all__ += ["decode_image"]
+
 if hasattr(_kpe_node, "replay"):
     from ._kpe_node import read_encodings, replay
 

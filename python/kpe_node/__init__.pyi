@@ -75,6 +75,11 @@ class Encoder:
         encoding: Optional[str] = None,
     ) -> Encodings: ...
 
+# With the `compressed` feature (default): the node's JPEG / PNG decoder.
+def decode_image(
+    data: bytes, format: str = "jpeg", max_pixels: int = 50_000_000
+) -> tuple[npt.NDArray[Any], str]: ...
+
 # With the `replay` feature (MATURIN_PEP517_ARGS="--features replay" pip install ./python):
 def replay(
     input: _Path,

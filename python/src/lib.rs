@@ -4,6 +4,8 @@
 //! on one frame, into arrays handed to numpy without a copy, with the GIL released.
 
 mod camera;
+#[cfg(feature = "compressed")]
+mod decode;
 mod encoder;
 mod frame;
 #[cfg(feature = "replay")]
@@ -16,6 +18,8 @@ use pyo3::prelude::*;
 fn _kpe_node(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::Camera>()?;
     m.add_class::<encoder::Encoder>()?;
+    #[cfg(feature = "compressed")]
+    m.add_function(wrap_pyfunction!(decode::decode_image, m)?)?;
     #[cfg(feature = "replay")]
     {
         m.add_function(wrap_pyfunction!(replay::replay, m)?)?;
