@@ -14,9 +14,9 @@ use crate::io::mcap::InputLog;
 use crate::msgs;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
-use crate::msgs::sensor_msgs::{CameraInfo, Image};
+use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
-use crate::pipeline::{CropFormat, Input, Pipeline};
+use crate::pipeline::{CropFormat, ImageTransport, Input, Pipeline};
 
 /// Every input type's CDR decoder, then the bytes as each input of a pipeline with crops on.
 pub fn cdr_inputs(data: &[u8]) {
@@ -63,6 +63,51 @@ fn fuzz_camera() -> CameraInfo {
         ],
         ..CameraInfo::default()
     }
+}
+
+/// Format strings the compressed-image target picks from (the first byte).
+const FORMATS: [&str; 6] = [
+    "jpeg",
+    "png",
+    "rgb8; jpeg compressed bgr8",
+    "mono16; png compressed mono16",
+    "bgra8; png compressed bgra8",
+    "mono8; jpeg compressed mono8",
+];
+
+/// The bytes after the first as a compressed image (the first picks its format string and
+/// the crop filter), through a pipeline with crops on: decoded only as the frame is
+/// emitted, bounded by small limits so hostile headers meet them.
+pub fn compressed_image(data: &[u8]) {
+    let (pick, image) = match data.split_first() {
+        Some((p, rest)) => (usize::from(*p), rest),
+        None => (0, data),
+    };
+    let params = Parameters {
+        crops_enabled: true,
+        crops_height: 8,
+        crops_width: 8,
+        crops_interpolation: [Interpolation::Bilinear, Interpolation::Bicubic][pick / 8 % 2],
+        image_transport: ImageTransport::Compressed,
+        max_image_pixels: 1 << 20,
+        ..Parameters::default()
+    };
+    let mut p = Pipeline::new(&params.pipeline_config());
+    let camera = fuzz_camera();
+    p.push_camera_info(camera.clone());
+    p.push_compressed_image(CompressedImage {
+        header: camera.header.clone(),
+        format: FORMATS[pick % FORMATS.len()].to_string(),
+        data: image.to_vec(),
+    });
+    let mut det = Detection2DArray::default();
+    let mut d = crate::msgs::vision_msgs::Detection2D::default();
+    (d.bbox.center.position.x, d.bbox.center.position.y) = (100.0, 80.0);
+    (d.bbox.size_x, d.bbox.size_y) = (60.0, 40.0);
+    det.detections.push(d);
+    p.push_detections(det, 1);
+    p.finish();
+    while p.next_frame().is_some() {}
 }
 
 /// An MCAP input (as `replay` reads it) through the pipeline, no output file.

@@ -102,6 +102,11 @@ fn cdr_inputs_corpus() {
 }
 
 #[test]
+fn compressed_image_corpus() {
+    replay("compressed_image", fuzzing::compressed_image);
+}
+
+#[test]
 fn mcap_input_corpus() {
     replay("mcap_input", fuzzing::mcap_input);
 }

@@ -9,6 +9,7 @@ mod parameter_docs;
 mod parameter_table;
 mod parameters;
 mod params_file;
+mod qos_overrides;
 mod ros_args;
 mod text_file;
 
@@ -20,6 +21,7 @@ pub use parameter_docs::{default_yaml, markdown_table};
 pub use parameter_table::{PARAMETERS, ParamSpec, parameter_names, spec};
 pub use parameters::Parameters;
 pub use params_file::{ParamsFileError, load_params_file, parse_params_file};
+pub use qos_overrides::{Endpoint, POLICIES, QosOverride, QosOverrides, override_name};
 pub use ros_args::{RosArgs, RosArgsError, split_ros_args};
 pub use text_file::{MAX_TEXT_FILE_BYTES, read_text_file};
 

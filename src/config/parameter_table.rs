@@ -9,6 +9,7 @@ use serde_yaml::Value;
 use super::param_types::{NO_SUCH_PARAMETER, ParamError, err};
 use super::param_value::{Kind, ParamValue, TextRule};
 use super::parameters::Parameters;
+use super::qos_overrides;
 use crate::encoding::Outside;
 
 /// One row of the table.
@@ -440,6 +441,9 @@ pub fn parameter_names() -> impl Iterator<Item = &'static str> {
 impl Parameters {
     /// Sets one parameter from a YAML value (what `-p name:=value` and parameter files give).
     pub fn set(&mut self, name: &str, v: &Value) -> Result<(), ParamError> {
+        if name.starts_with(qos_overrides::PREFIX) {
+            return self.qos_overrides.set(name, v);
+        }
         let spec = spec(name).ok_or_else(|| err(name, NO_SUCH_PARAMETER))?;
         (spec.field_mut)(self).set_yaml(name, &spec.kind, v)?;
         if let Some(then) = spec.then {
@@ -457,6 +461,9 @@ impl Parameters {
 
     /// The current value of a parameter as YAML, for listings and the parameter services.
     pub fn get(&self, name: &str) -> Option<Value> {
+        if name.starts_with(qos_overrides::PREFIX) {
+            return self.qos_overrides.get(name);
+        }
         spec(name).map(|s| (s.field)(self).to_yaml())
     }
 }

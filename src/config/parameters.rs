@@ -1,6 +1,7 @@
 //! `Parameters`: every parameter of SPEC §5 with its default and checked range.
 
 use super::param_types::{OutputHistory, ParamError, QosInput, err};
+use super::qos_overrides::QosOverrides;
 use crate::encoding::{
     Aspect, DenseShape, EncodingKind, EncodingParams, Interpolation, Outside, RegionPolicy,
     TensorNorm,
@@ -54,6 +55,8 @@ pub struct Parameters {
     pub max_image_pixels: u64,
     pub image_transport: ImageTransport,
     pub use_sim_time: bool,
+    /// `qos_overrides.<topic>.<endpoint>.<policy>` given (start-up).
+    pub qos_overrides: QosOverrides,
     /// Write Foxglove image annotations of the ROIs next to the encodings.
     pub annotations_enabled: bool,
 }
@@ -101,6 +104,7 @@ impl Default for Parameters {
             max_image_pixels: 50_000_000,
             image_transport: ImageTransport::Raw,
             use_sim_time: false,
+            qos_overrides: QosOverrides::default(),
             annotations_enabled: false,
         }
     }

@@ -17,7 +17,7 @@ use crate::io::mcap::{FileContents, FileSink, InputLog, WriterError, WriterOptio
 #[cfg(feature = "ros2")]
 use crate::io::ros2::{
     GraphError, RosGraph, RosOutput,
-    graph::output_qos,
+    graph::publisher_qos,
     replay_publisher::{ReplayPublishing, Ros2Replay},
 };
 use crate::pipeline::{INPUTS, Input, Pipeline};
@@ -158,7 +158,7 @@ pub fn node_outputs(
         add_shared_memory(&mut outputs, params)?;
     }
     if params.transport_ros2 {
-        let qos = output_qos(params.qos_output_history, params.qos_output_depth);
+        let qos = publisher_qos(params, &topics.output);
         outputs.push(Box::new(RosOutput::new(graph, &topics.output, qos)?));
     }
     Ok(outputs)
@@ -219,7 +219,7 @@ fn add_ros2_replay(
 ) -> Result<(), WiringError> {
     #[cfg(feature = "ros2")]
     {
-        let qos = output_qos(params.qos_output_history, params.qos_output_depth);
+        let qos = publisher_qos(params, &topics.output);
         let publishing = ReplayPublishing {
             inputs: plan.publish_inputs,
             clock: plan.clock,

@@ -13,7 +13,9 @@ use thiserror::Error;
 
 use super::patched_dds::with_max_samples;
 use super::security::{self, Security, SecurityError};
-use crate::config::{NODE_NAME, OutputHistory, QosInput, RosArgs};
+use crate::config::{
+    Endpoint, NODE_NAME, OutputHistory, Parameters, QosInput, QosOverride, RosArgs,
+};
 
 #[derive(Debug, Error)]
 pub enum GraphError {
@@ -87,6 +89,50 @@ pub fn output_qos(history: OutputHistory, depth: u32) -> QosProfile {
         OutputHistory::KeepLast => profile.history(History::KeepLast { depth }),
         OutputHistory::KeepAll => with_max_samples(profile.history(History::KeepAll), depth),
     }
+}
+
+/// `profile` with the `qos_overrides.*` given for one endpoint laid over it.
+pub fn overridden(mut profile: QosProfile, o: QosOverride) -> QosProfile {
+    if let Some(reliable) = o.reliable {
+        profile.reliability = match (reliable, profile.reliability) {
+            (false, _) => Reliability::BestEffort,
+            (true, r @ Reliability::Reliable { .. }) => r,
+            (true, Reliability::BestEffort) => RELIABLE_10.reliability,
+        };
+    }
+    if let Some(t) = o.transient_local {
+        profile.durability = if t {
+            Durability::TransientLocal
+        } else {
+            Durability::Volatile
+        };
+    }
+    let depth = match profile.history {
+        History::KeepLast { depth } => depth,
+        History::KeepAll => 10,
+    };
+    let depth = o.depth.map_or(depth, |d| d as usize);
+    profile.history = match o.keep_all {
+        Some(true) => History::KeepAll,
+        Some(false) => History::KeepLast { depth },
+        None if matches!(profile.history, History::KeepAll) => History::KeepAll,
+        None => History::KeepLast { depth },
+    };
+    profile
+}
+
+/// The profile of the subscription to `topic`: `qos.input` and `qos.input_depth`, then its
+/// `qos_overrides.<topic>.subscription.*`.
+pub fn subscription_qos(params: &Parameters, topic: &str) -> QosProfile {
+    let base = input_qos(params.qos_input, params.qos_input_depth);
+    overridden(base, params.qos_overrides.of(topic, Endpoint::Subscription))
+}
+
+/// The profile of the output publisher on `topic`: `qos.output_*`, then its
+/// `qos_overrides.<topic>.publisher.*`.
+pub fn publisher_qos(params: &Parameters, topic: &str) -> QosProfile {
+    let base = output_qos(params.qos_output_history, params.qos_output_depth);
+    overridden(base, params.qos_overrides.of(topic, Endpoint::Publisher))
 }
 
 /// `ROS_DOMAIN_ID`, default 0.

@@ -7,6 +7,7 @@
 //! `configure` to `cleanup`, inputs are processed only while `active` (counted and dropped
 //! while `inactive`), and `shutdown` from any state ends the process with exit 0.
 
+use crate::config::Endpoint;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -19,7 +20,9 @@ use thiserror::Error;
 
 use super::diagnostics;
 use super::diagnostics::{DiagnosticsState, Managed, Snapshot};
-use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, input_qos, service_mapping};
+use super::graph::{
+    GraphError, RELIABLE_10, RosGraph, SENSOR_DATA, service_mapping, subscription_qos,
+};
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
 use super::patched_dds::{self, bound_fragmented_samples};
@@ -96,14 +99,14 @@ struct ParamSlot {
 type SharedSlot = Arc<Mutex<ParamSlot>>;
 
 /// Node options declaring every parameter, with the services' checks and start-up refusals.
-fn parameter_options(params: &Parameters, slot: &SharedSlot) -> NodeOptions {
+fn parameter_options(params: &Parameters, topics: &Topics, slot: &SharedSlot) -> NodeOptions {
     // The parameter services answer in the layout of the peers' RMW, as the lifecycle ones.
     let mut options = patched_dds::parameter_services_in(
         NodeOptions::new().start_parameter_services(true),
         service_mapping(),
     );
-    for (name, value) in ros_params::declared(params) {
-        options = options.declare_parameter(name, value);
+    for (name, value) in ros_params::declared(params, &qos_endpoints(params, topics)) {
+        options = options.declare_parameter(&name, value);
     }
     let (validator_slot, action_slot) = (slot.clone(), slot.clone());
     options
@@ -124,6 +127,21 @@ fn parameter_options(params: &Parameters, slot: &SharedSlot) -> NodeOptions {
         }))
 }
 
+/// The endpoints whose `qos_overrides.*` the node declares: each input it subscribes to
+/// and the output, as rclcpp declares them for endpoints made with override options.
+fn qos_endpoints(params: &Parameters, topics: &Topics) -> Vec<(String, Endpoint)> {
+    let config = params.pipeline_config();
+    let mut v: Vec<(String, Endpoint)> = INPUTS
+        .iter()
+        .filter(|row| (row.wanted)(&config))
+        .map(|row| (topics.input(row.input).to_string(), Endpoint::Subscription))
+        .collect();
+    if params.transport_ros2 {
+        v.push((topics.output.clone(), Endpoint::Publisher));
+    }
+    v
+}
+
 /// The node's subscriptions (the image only when crops are on).
 struct Inputs {
     info: Subscription<CameraInfo>,
@@ -140,7 +158,7 @@ impl Inputs {
     /// The subscriptions of the pipeline's input table (`pipeline::INPUTS`) that a pipeline
     /// of `params` reads, and `/clock` with `use_sim_time`.
     fn new(graph: &mut RosGraph, topics: &Topics, params: &Parameters) -> Result<Self, GraphError> {
-        let qos = input_qos(params.qos_input, params.qos_input_depth);
+        let qos = |input| subscription_qos(params, topics.input(input));
         let config = params.pipeline_config();
         let ty = |input| input_row(input).map_or("", |r| r.type_name);
         let wanted = |input| input_row(input).is_some_and(|r| (r.wanted)(&config));
@@ -149,19 +167,23 @@ impl Inputs {
             info: graph.subscription(
                 topics.input(Input::CameraInfo),
                 ty(Input::CameraInfo),
-                qos.clone(),
+                qos(Input::CameraInfo),
             )?,
             detections: graph.subscription(
                 topics.input(Input::Detections),
                 ty(Input::Detections),
-                qos.clone(),
+                qos(Input::Detections),
             )?,
             image: match wanted(image) {
-                true => Some(graph.subscription(topics.input(image), ty(image), qos.clone())?),
+                true => Some(graph.subscription(topics.input(image), ty(image), qos(image))?),
                 false => None,
             },
             compressed_image: match wanted(compressed) {
-                true => Some(graph.subscription(topics.input(compressed), ty(compressed), qos)?),
+                true => Some(graph.subscription(
+                    topics.input(compressed),
+                    ty(compressed),
+                    qos(compressed),
+                )?),
                 false => None,
             },
             // Best effort, as ROS 2's clock QoS: it takes reliable publishers too.
@@ -481,10 +503,21 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
         pending: None,
     }));
     bound_fragmented_samples(params.max_message_bytes);
-    let mut graph = RosGraph::new(ros, NODE_NAME, parameter_options(&params, &slot))?;
+    let topics = Topics::new(&params, ros);
+    let endpoints = qos_endpoints(&params, &topics);
+    for (topic, endpoint) in params.qos_overrides.endpoints() {
+        if !endpoints.iter().any(|(t, e)| t == topic && *e == endpoint) {
+            eprintln!(
+                "kpe_node: qos_overrides for the {} of {topic} ignored: kpe_node has no such endpoint",
+                endpoint.name()
+            );
+        }
+    }
+    let options = parameter_options(&params, &topics, &slot);
+    let mut graph = RosGraph::new(ros, NODE_NAME, options)?;
     let shell = Shell {
         slot,
-        topics: Topics::new(&params, ros),
+        topics,
         diag_pub: graph.publisher("/diagnostics", DiagnosticArray::TYPE_NAME, RELIABLE_10)?,
         use_sim_time: params.use_sim_time,
         security: graph.security.to_string(),

@@ -2,9 +2,12 @@
 //! take. Pure functions, so the rules are tested without a DDS participant.
 
 use ros2_client::ParameterValue;
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, Reliability};
 use serde_yaml::Value;
 
-use crate::config::{PARAMETERS, Parameters, spec};
+use super::graph::{publisher_qos, subscription_qos};
+use crate::config::{Endpoint, PARAMETERS, Parameters, override_name, spec};
 
 pub fn to_ros(v: &Value) -> ParameterValue {
     match v {
@@ -34,17 +37,64 @@ fn from_ros(v: &ParameterValue) -> Option<Value> {
     })
 }
 
-/// Every parameter with its current value, as the node declares them.
-pub fn declared(p: &Parameters) -> Vec<(&'static str, ParameterValue)> {
-    PARAMETERS
+/// Every parameter with its current value, as the node declares them, then the
+/// `qos_overrides.*` of `endpoints` with their effective values.
+pub fn declared(p: &Parameters, endpoints: &[(String, Endpoint)]) -> Vec<(String, ParameterValue)> {
+    let mut v: Vec<(String, ParameterValue)> = PARAMETERS
         .iter()
-        .map(|s| (s.name, to_ros(&(s.field)(p).to_yaml())))
-        .collect()
+        .map(|s| (s.name.to_string(), to_ros(&(s.field)(p).to_yaml())))
+        .collect();
+    for (topic, endpoint) in endpoints {
+        let qos = match endpoint {
+            Endpoint::Subscription => subscription_qos(p, topic),
+            Endpoint::Publisher => publisher_qos(p, topic),
+        };
+        for (policy, value) in effective(&qos) {
+            v.push((override_name(topic, *endpoint, policy), value));
+        }
+    }
+    v
+}
+
+/// The four overridable policies of a profile, as rclcpp names their values.
+fn effective(q: &QosProfile) -> [(&'static str, ParameterValue); 4] {
+    let s = |x: &str| ParameterValue::String(x.to_string());
+    let (history, depth) = match q.history {
+        History::KeepLast { depth } => ("keep_last", depth as i64),
+        History::KeepAll => ("keep_all", 0),
+    };
+    [
+        (
+            "reliability",
+            s(match q.reliability {
+                Reliability::BestEffort => "best_effort",
+                Reliability::Reliable { .. } => "reliable",
+            }),
+        ),
+        (
+            "durability",
+            s(match q.durability {
+                Durability::Volatile => "volatile",
+                _ => "transient_local",
+            }),
+        ),
+        ("history", s(history)),
+        ("depth", ParameterValue::Integer(depth)),
+    ]
 }
 
 /// `p` with `name` set to `value`, checked as at start-up; `Err` is the reason given to
 /// `ros2 param set`.
 pub fn apply(p: &Parameters, name: &str, value: &ParameterValue) -> Result<Parameters, String> {
+    if name.starts_with("qos_overrides.") {
+        // Declared with their effective values; like rclcpp's, they are read at start-up only.
+        return match from_ros(value).map(|v| p.clone().set(name, &v)) {
+            Some(Ok(())) => Err(format!(
+                "{name} takes effect only at start-up: restart the node (with -p {name}:=...) to change it"
+            )),
+            _ => Err(format!("{name}: not a value this override takes")),
+        };
+    }
     let Some(row) = spec(name) else {
         return Err(format!("{name} is not a parameter of this node"));
     };
@@ -69,6 +119,54 @@ mod tests {
     use super::*;
 
     #[test]
+    fn qos_overrides_are_declared_with_effective_values_and_read_at_start_up_only() {
+        let mut p = Parameters::default();
+        let name = "qos_overrides./camera/camera_info.subscription.reliability";
+        p.set_from_str(name, "reliable").expect("override");
+        p.set_from_str(
+            "qos_overrides./camera/camera_info.subscription.durability",
+            "transient_local",
+        )
+        .expect("durability");
+        let endpoints = [
+            ("/camera/camera_info".to_string(), Endpoint::Subscription),
+            ("/detections".to_string(), Endpoint::Subscription),
+            ("/kpe/encodings".to_string(), Endpoint::Publisher),
+        ];
+        let d = declared(&p, &endpoints);
+        let value = |n: &str| d.iter().find(|(k, _)| k == n).map(|(_, v)| v.clone());
+        let s = |x: &str| Some(ParameterValue::String(x.into()));
+        assert_eq!(value(name), s("reliable"));
+        assert_eq!(
+            value("qos_overrides./camera/camera_info.subscription.durability"),
+            s("transient_local")
+        );
+        // Without overrides, the qos.* defaults: sensor_data inputs, a reliable output.
+        assert_eq!(
+            value("qos_overrides./detections.subscription.reliability"),
+            s("best_effort")
+        );
+        assert_eq!(
+            value("qos_overrides./detections.subscription.depth"),
+            Some(ParameterValue::Integer(i64::from(p.qos_input_depth)))
+        );
+        assert_eq!(
+            value("qos_overrides./kpe/encodings.publisher.reliability"),
+            s("reliable")
+        );
+        assert_eq!(d.len(), PARAMETERS.len() + 12);
+        let e = apply(&p, name, &ParameterValue::String("best_effort".into())).unwrap_err();
+        assert!(e.contains("start-up"), "{e}");
+        let qos = subscription_qos(&p, "/camera/camera_info");
+        assert!(matches!(qos.reliability, Reliability::Reliable { .. }));
+        assert_eq!(qos.durability, Durability::TransientLocal);
+        assert!(matches!(
+            subscription_qos(&p, "/detections").reliability,
+            Reliability::BestEffort
+        ));
+    }
+
+    #[test]
     fn runtime_sets_are_checked_and_start_up_ones_refused() {
         let p = Parameters::default();
         let q = apply(&p, "num_frequencies", &ParameterValue::Integer(6)).expect("valid");
@@ -81,6 +179,6 @@ mod tests {
         assert!(e.contains("not a parameter"), "{e}");
         let e = apply(&p, "encoding", &ParameterValue::String("camconv".into())).unwrap_err();
         assert!(e.contains("camconv"), "{e}");
-        assert_eq!(declared(&p).len(), PARAMETERS.len());
+        assert_eq!(declared(&p, &[]).len(), PARAMETERS.len());
     }
 }
