@@ -131,8 +131,12 @@ fn spec_value(text: &str) -> Value {
     let mib = text
         .strip_suffix(" MiB")
         .and_then(|n| n.parse::<u64>().ok());
+    let mpx = text
+        .strip_suffix(" Mpx")
+        .and_then(|n| n.parse::<u64>().ok());
     match (text, mib) {
         (_, Some(n)) => Value::Number((n << 20).into()),
+        _ if mpx.is_some() => Value::Number(mpx.map_or(0, |n| n * 1_000_000).into()),
         ("\"\"", _) => Value::String(String::new()),
         _ => serde_yaml::from_str(text).expect("a YAML scalar"),
     }
@@ -215,7 +219,7 @@ fn other_value(row: &ParamSpec) -> Value {
 #[test]
 fn services_declare_every_parameter_and_refuse_exactly_the_start_up_ones() {
     let p = Parameters::default();
-    let declared: Vec<&str> = ros_params::declared(&p).iter().map(|(n, _)| *n).collect();
+    let declared: Vec<String> = ros_params::declared(&p, &[]).into_iter().map(|(n, _)| n).collect();
     let names: Vec<&str> = PARAMETERS.iter().map(|s| s.name).collect();
     assert_eq!(declared, names);
     let mut refused = 0;

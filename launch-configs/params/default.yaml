@@ -64,6 +64,8 @@ kpe_encoder:
       slop_ms: 0.0
       # 1..1000. start-up. Messages kept per input; the oldest is dropped and counted when full.
       queue_size: 10
+    # raw | compressed. start-up. How images arrive, as image_transport names it: raw (sensor_msgs/Image on topics.image) or compressed (sensor_msgs/CompressedImage, JPEG or PNG, on <topics.image>/compressed).
+    image_transport: raw
     topics:
       # topic name. start-up. Input image (only with crops).
       image: /camera/image_raw
@@ -101,6 +103,8 @@ kpe_encoder:
       max_frame_bytes: 268435456
       # 1024..1099511627776. Largest input message or MCAP record accepted.
       max_message_bytes: 268435456
+      # 1..1099511627776. Most pixels a compressed image may decode to (width x height, read from its header before anything is allocated); a bigger one is a counted problem and its frame goes out without crops.
+      max_image_pixels: 64000000
     # bool. Stamp diagnostics and rosout from /clock (rosgraph_msgs/msg/Clock) and give rates per simulated second; subscribed at start-up (managed: at configure); output stamps are always the inputs'.
     use_sim_time: false
     annotations:

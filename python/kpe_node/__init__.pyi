@@ -77,7 +77,7 @@ class Encoder:
 
 # With the `compressed` feature (default): the node's JPEG / PNG decoder.
 def decode_image(
-    data: bytes, format: str = "jpeg", max_pixels: int = 50_000_000
+    data: bytes, format: str = "jpeg", max_pixels: int = 64_000_000
 ) -> tuple[npt.NDArray[Any], str]: ...
 
 # With the `replay` feature (MATURIN_PEP517_ARGS="--features replay" pip install ./python):

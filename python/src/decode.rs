@@ -15,7 +15,7 @@ use crate::encoder::{shaped, value_error};
 /// `"rgb8; jpeg compressed bgr8"`, ...). Raises `ValueError` for a corrupt image or one of
 /// more than `max_pixels` pixels.
 #[pyfunction]
-#[pyo3(signature = (data, format="jpeg", max_pixels=50_000_000))]
+#[pyo3(signature = (data, format="jpeg", max_pixels=64_000_000))]
 pub fn decode_image<'py>(
     py: Python<'py>,
     data: &Bound<'py, PyBytes>,

@@ -286,18 +286,18 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "Messages kept per input; the oldest is dropped and counted when full."
     ),
     row!(
-        "topics.image",
-        topic_image,
-        TOPIC,
-        START_UP,
-        "Input image (only with crops)."
-    ),
-    row!(
         "image_transport",
         image_transport,
         Kind::Choice,
         START_UP,
         "How images arrive, as image_transport names it: raw (sensor_msgs/Image on topics.image) or compressed (sensor_msgs/CompressedImage, JPEG or PNG, on <topics.image>/compressed)."
+    ),
+    row!(
+        "topics.image",
+        topic_image,
+        TOPIC,
+        START_UP,
+        "Input image (only with crops)."
     ),
     row!(
         "topics.camera_info",

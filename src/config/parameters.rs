@@ -100,8 +100,8 @@ impl Default for Parameters {
             max_rois: 4096,
             max_frame_bytes: 256 * 1024 * 1024,
             max_message_bytes: 256 * 1024 * 1024,
-            // 8K UHD (7680 x 4320) and some margin.
-            max_image_pixels: 50_000_000,
+            // SPEC's 64 Mpx: 8K UHD (33 Mpx) and more.
+            max_image_pixels: 64_000_000,
             image_transport: ImageTransport::Raw,
             use_sim_time: false,
             qos_overrides: QosOverrides::default(),
