@@ -51,6 +51,10 @@ enum Command {
         /// Where demo.mcap and encoding.png go.
         #[arg(long, default_value = "kpe_demo")]
         out: PathBuf,
+        /// Camera frames as sensor_msgs/CompressedImage (jpeg or png), decoded for crops as
+        /// `image_transport: compressed` does.
+        #[arg(long, value_name = "jpeg|png", value_parser = parse_codec)]
+        compressed: Option<Codec>,
     },
     /// Channels, counts, rates and a decoded encoding of an MCAP file.
     Inspect { file: PathBuf },
@@ -348,7 +352,7 @@ fn run(argv: Vec<String>) -> Result<(), Failure> {
         Some(Command::Bench { json }) => commands::bench::run(*json),
         Some(Command::Replay(args)) => replay(&cli, &ros, args),
         Some(Command::Synth(args)) => synth(&cli, &ros, args),
-        Some(Command::Demo { out }) => commands::demo::run(out),
+        Some(Command::Demo { out, compressed }) => commands::demo::run(out, *compressed),
         Some(Command::Inspect { file }) => {
             let p = params()?;
             commands::inspect::run(file, commands::replay::limit_usize(p.max_message_bytes))

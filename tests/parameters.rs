@@ -219,7 +219,10 @@ fn other_value(row: &ParamSpec) -> Value {
 #[test]
 fn services_declare_every_parameter_and_refuse_exactly_the_start_up_ones() {
     let p = Parameters::default();
-    let declared: Vec<String> = ros_params::declared(&p, &[]).into_iter().map(|(n, _)| n).collect();
+    let declared: Vec<String> = ros_params::declared(&p, &[])
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
     let names: Vec<&str> = PARAMETERS.iter().map(|s| s.name).collect();
     assert_eq!(declared, names);
     let mut refused = 0;

@@ -35,8 +35,24 @@ fn parameter_table_json() -> String {
             serde_json::json!({"name": s.name, "value": other})
         })
         .collect();
-    let names: Vec<&str> = PARAMETERS.iter().map(|s| s.name).collect();
+    let mut names: Vec<String> = PARAMETERS.iter().map(|s| s.name.to_string()).collect();
+    names.extend(qos_override_names());
     serde_json::json!({"names": names, "start_up": start_up}).to_string()
+}
+
+/// The `qos_overrides.*` a node of default topics declares without crops: its two input
+/// subscriptions and its output publisher, four policies each.
+fn qos_override_names() -> Vec<String> {
+    use kpe_node::config::{Endpoint, POLICIES, override_name};
+    let endpoints = [
+        ("/camera/camera_info", Endpoint::Subscription),
+        ("/detections", Endpoint::Subscription),
+        ("/kpe/encodings", Endpoint::Publisher),
+    ];
+    endpoints
+        .iter()
+        .flat_map(|(t, e)| POLICIES.iter().map(|p| override_name(t, *e, p)))
+        .collect()
 }
 
 #[test]
@@ -56,7 +72,7 @@ fn node_serves_a_cyclone_peer_parameters_encodings_and_diagnostics() {
     assert!(
         out.contains(&format!(
             "parameter table: {} names, {refusals} start-up refusals",
-            kpe_node::config::PARAMETERS.len()
+            kpe_node::config::PARAMETERS.len() + qos_override_names().len()
         )),
         "{out}"
     );
@@ -326,13 +342,15 @@ fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
     // ros2 param on rmw_cyclonedds_cpp puts a 16-byte header before the request; on
     // rmw_fastrtps_cpp the identity rides in inline QoS. The node answers the layout its
     // RMW_IMPLEMENTATION names (vendor/patches/ros2-client/KPE_PATCHES.md).
-    let n = kpe_node::config::PARAMETERS.len().to_string();
+    // The table's parameters and the four QoS overrides of each endpoint: camera info and
+    // detections (no image without crops) and the output.
+    let n = (kpe_node::config::PARAMETERS.len() + 3 * 4).to_string();
     for layout in ["enhanced", "cyclone"] {
         let (ok, out) = in_netns("node_params.sh", &[("LAYOUT", layout), ("N", n.as_str())]);
         assert!(ok, "{layout}: {out}");
         assert!(
             out.contains(&format!(
-                "{layout}: {n} names, get, set and a refused set answered"
+                "{layout}: {n} names, get, set, describe and a refused set answered"
             )),
             "{out}"
         );
@@ -348,4 +366,31 @@ fn lifecycle_driven_by_a_cyclone_peer_in_both_service_layouts() {
         assert!(line.is_some(), "{out}");
         println!("{}", line.unwrap_or(""));
     }
+}
+
+#[test]
+fn qos_overrides_from_a_parameter_file_shape_the_subscriptions() {
+    let (ok, out) = in_netns("node_qos_overrides.sh", &[]);
+    assert!(ok, "{out}");
+    let line = out.lines().find(|l| l.starts_with("qos overrides: "));
+    assert!(
+        line.is_some_and(|l| l.contains("used by 10 frames")),
+        "{out}"
+    );
+    println!("{}", line.unwrap_or(""));
+}
+
+#[test]
+fn record_keeps_compressed_images_as_they_came() {
+    let dir = common::temp_dir("ros2_record_compressed");
+    let (file, sent) = (dir.join("rec.mcap"), dir.join("sent"));
+    std::fs::create_dir_all(&sent).expect("sent dir");
+    let (path, sent) = (file.to_str().expect("utf8"), sent.to_str().expect("utf8"));
+    let (ok, out) = in_netns("record_compressed.sh", &[("OUT", path), ("SENT", sent)]);
+    assert!(ok, "{out}");
+    let log = common::run_peer("compressed_record_peer.py", &["check", path, sent]);
+    assert!(
+        log.contains("recorded 6 compressed images, bytes as sent"),
+        "{log}"
+    );
 }

@@ -1,5 +1,6 @@
 //! `kpe_node demo`: no setup, no arguments. Synthesises a wide-angle log, replays it, prints
 //! the summary, and draws `encoding.png`: two boxes that look alike sit at different angles.
+//! `--compressed jpeg|png` makes the camera frames compressed, and crops them.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -14,10 +15,12 @@ use crate::config::{Parameters, RosArgs};
 use crate::encoding::EncodingParams;
 use crate::geometry::{CameraModel, LensMode, PixelBox};
 use crate::io::mcap::InputLog;
+use crate::pipeline::ImageTransport;
+use crate::pipeline::compressed::Codec;
 use crate::render::encoding_picture;
 use crate::synth::{SynthCamera, SynthOptions};
 
-pub fn run(dir: &Path) -> CmdResult {
+pub fn run(dir: &Path, compressed: Option<Codec>) -> CmdResult {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let input = dir.join(".demo_input.mcap");
     let o = SynthOptions {
@@ -27,6 +30,7 @@ pub fn run(dir: &Path) -> CmdResult {
         seed: 7,
         // The picture under the boxes in Foxglove (flat colours: chunks compress well).
         images: true,
+        compressed,
         ..SynthOptions::default()
     };
     write_synth(&o, &input)?;
@@ -35,7 +39,12 @@ pub fn run(dir: &Path) -> CmdResult {
         crate::commands::replay::limit_usize(Parameters::default().max_message_bytes),
     )?;
     let out = dir.join("demo.mcap");
-    let params = Parameters::replay_defaults();
+    let mut params = Parameters::replay_defaults();
+    if compressed.is_some() {
+        // The frames' crops come from the decoded images.
+        params.image_transport = ImageTransport::Compressed;
+        params.crops_enabled = true;
+    }
     let opts = ReplayOptions {
         rate: None,
         delay: std::time::Duration::ZERO,

@@ -318,6 +318,44 @@ class TransitionEvent(IdlStruct, typename=ros("lifecycle_msgs", "TransitionEvent
     goal_state: State = field(default_factory=State)
 
 
+@final
+@dataclass
+class CompressedImage(IdlStruct, typename=ros("sensor_msgs", "CompressedImage")):
+    header: Header = field(default_factory=Header)
+    format: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
+# rcl_interfaces' parameter descriptors (describe_parameters)
+@final
+@dataclass
+class FloatingPointRange(IdlStruct, typename=ros("rcl_interfaces", "FloatingPointRange")):
+    from_value: float64 = 0.0
+    to_value: float64 = 0.0
+    step: float64 = 0.0
+
+
+@final
+@dataclass
+class IntegerRange(IdlStruct, typename=ros("rcl_interfaces", "IntegerRange")):
+    from_value: int64 = 0
+    to_value: int64 = 0
+    step: uint64 = 0
+
+
+@final
+@dataclass
+class ParameterDescriptor(IdlStruct, typename=ros("rcl_interfaces", "ParameterDescriptor")):
+    name: str = ""
+    type: uint8 = 0
+    description: str = ""
+    additional_constraints: str = ""
+    read_only: bool = False
+    dynamic_typing: bool = False
+    floating_point_range: sequence[FloatingPointRange, 1] = field(default_factory=list)
+    integer_range: sequence[IntegerRange, 1] = field(default_factory=list)
+
+
 def service_struct_maker(pkg, cyclone_header):
     """`struct(srv, part, fields)`: the IDL type `pkg/srv/<srv>_<part>` with `fields`
     (name, type, default factory), after rmw_cyclonedds_cpp's 16-byte request header when
@@ -376,6 +414,9 @@ def parameter_services(cyclone_header):
                            struct("GetParameters", "Response", [("values", sequence[ParameterValue], list)])),
         "set_parameters": (struct("SetParameters", "Request", [("parameters", sequence[Parameter], list)]),
                            struct("SetParameters", "Response", [("results", sequence[SetParametersResult], list)])),
+        "describe_parameters": (struct("DescribeParameters", "Request", [("names", sequence[str], list)]),
+                                struct("DescribeParameters", "Response",
+                                       [("descriptors", sequence[ParameterDescriptor], list)])),
     }
 
 

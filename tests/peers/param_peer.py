@@ -5,7 +5,9 @@ usage: param_peer.py enhanced|cyclone N
   enhanced: requests as rmw_fastrtps_cpp writes them (identity in inline QoS);
   cyclone:  with rmw_cyclonedds_cpp's 16-byte header, which each reply must echo.
 Checks: list_parameters gives N names, get_parameters the defaults, set_parameters takes a
-valid runtime value (read back) and refuses an out-of-range one with a reason.
+valid runtime value (read back) and refuses an out-of-range one with a reason,
+describe_parameters gives the table's descriptions, ranges and read-only flags (start-up
+parameters and QoS overrides are read-only, as rclcpp marks them).
 """
 
 import sys
@@ -29,7 +31,20 @@ def main(layout, n):
     assert s.call("get_parameters", names=["num_frequencies"]).values[0].integer_value == 6
     bad = s.call("set_parameters", parameters=[T.Parameter(name="num_frequencies", value=pv_int(-3))]).results
     assert not bad[0].successful and bad[0].reason, bad
-    print(f"{layout}: {len(names)} names, get, set and a refused set answered", flush=True)
+    qos = "qos_overrides./camera/camera_info.subscription.reliability"
+    assert qos in names, [n for n in names if n.startswith("qos_overrides.")]
+    asked = ["num_frequencies", "topics.image", "roi.scale", qos, "no.such"]
+    d = s.call("describe_parameters", names=asked).descriptors
+    assert [x.name for x in d] == asked, d
+    nf, ti, rs, q, unknown = d
+    assert (nf.type, nf.read_only, len(nf.integer_range)) == (2, False, 1), nf  # 2: integer
+    assert (nf.integer_range[0].from_value, nf.integer_range[0].to_value) == (1, 16), nf
+    assert nf.description and "1..16" in nf.additional_constraints, nf
+    assert (ti.type, ti.read_only, ti.integer_range, ti.floating_point_range) == (4, True, [], []), ti  # 4: string
+    assert rs.type == 3 and rs.floating_point_range and rs.floating_point_range[0].from_value == 0.05, rs
+    assert q.read_only and q.type == 4 and q.description, q
+    assert unknown.type == 0, unknown  # not set
+    print(f"{layout}: {len(names)} names, get, set, describe and a refused set answered", flush=True)
 
 
 if __name__ == "__main__":

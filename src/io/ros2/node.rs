@@ -107,6 +107,7 @@ fn parameter_options(params: &Parameters, topics: &Topics, slot: &SharedSlot) ->
     );
     for (name, value) in ros_params::declared(params, &qos_endpoints(params, topics)) {
         options = options.declare_parameter(&name, value);
+        options = patched_dds::with_descriptor(options, ros_params::descriptor(&name));
     }
     let (validator_slot, action_slot) = (slot.clone(), slot.clone());
     options

@@ -37,3 +37,12 @@ pub fn with_max_samples(profile: QosProfile, max_samples: usize) -> QosProfile {
 pub fn parameter_services_in(options: NodeOptions, mapping: ServiceMapping) -> NodeOptions {
     options.parameter_service_mapping(mapping)
 }
+
+/// `options` whose `describe_parameters` answers `descriptor` for its parameter
+/// (ros2-client patch 0004).
+pub fn with_descriptor(
+    options: NodeOptions,
+    descriptor: ros2_client::parameters::ParameterDescriptor,
+) -> NodeOptions {
+    options.describe_parameter(descriptor)
+}

@@ -7,7 +7,8 @@ use ros2_client::qos::{Durability, History, Reliability};
 use serde_yaml::Value;
 
 use super::graph::{publisher_qos, subscription_qos};
-use crate::config::{Endpoint, PARAMETERS, Parameters, override_name, spec};
+use crate::config::{Endpoint, Kind, PARAMETERS, Parameters, override_name, spec};
+use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 
 pub fn to_ros(v: &Value) -> ParameterValue {
     match v {
@@ -56,6 +57,71 @@ pub fn declared(p: &Parameters, endpoints: &[(String, Endpoint)]) -> Vec<(String
     v
 }
 
+/// What `describe_parameters` says of `name`: the table's text, its accepted values, its
+/// range and whether only start-up sets it (`read_only`, as rclcpp marks such parameters);
+/// a `qos_overrides.*` is read-only. The type is filled in from the value by ros2-client.
+pub fn descriptor(name: &str) -> ParameterDescriptor {
+    let mut d = ParameterDescriptor {
+        name: name.to_string(),
+        param_type: ParameterType::NotSet,
+        description: String::new(),
+        additional_constraints: String::new(),
+        read_only: true,
+        dynamic_typing: false,
+        range: NumericRange::NotSpecified,
+    };
+    let Some(row) = spec(name) else {
+        d.description = "QoS override of one endpoint, as rclcpp reads it; start-up only".into();
+        d.additional_constraints = "see the README's Topics section".into();
+        return d;
+    };
+    d.description = row.doc.to_string();
+    d.additional_constraints = format!("accepts {}", row.accepts());
+    d.read_only = row.startup_only;
+    d.range = match row.kind {
+        Kind::Int { min, max } => NumericRange::IntegerRange {
+            from_value: i64::try_from(min).unwrap_or(i64::MAX),
+            to_value: i64::try_from(max).unwrap_or(i64::MAX),
+            step: 1,
+        },
+        Kind::Float { min, max, .. } => NumericRange::FloatingPointRange {
+            from_value: min,
+            to_value: if max.is_finite() { max } else { f64::MAX },
+            step: 0.0,
+        },
+        _ => NumericRange::NotSpecified,
+    };
+    d
+}
+
+/// A `qos_overrides.*` set: its effective value (what the node declared) is accepted, any
+/// other refused, as these are read at start-up only.
+fn apply_qos_override(
+    p: &Parameters,
+    name: &str,
+    value: &ParameterValue,
+) -> Result<Parameters, String> {
+    let mut parts = name.rsplitn(3, '.');
+    let (policy, endpoint, topic) = (parts.next(), parts.next(), parts.next());
+    let topic = topic.and_then(|t| t.strip_prefix("qos_overrides."));
+    let qos = match (endpoint, topic) {
+        (Some("subscription"), Some(t)) => subscription_qos(p, t),
+        (Some("publisher"), Some(t)) => publisher_qos(p, t),
+        _ => return Err(format!("{name} is not a parameter of this node")),
+    };
+    let current = effective(&qos)
+        .into_iter()
+        .find(|(k, _)| Some(*k) == policy)
+        .map(|(_, v)| v);
+    match current {
+        Some(v) if &v == value => Ok(p.clone()),
+        Some(_) => Err(format!(
+            "{name} takes effect only at start-up: restart the node (with -p {name}:=...) to change it"
+        )),
+        None => Err(format!("{name} is not a parameter of this node")),
+    }
+}
+
 /// The four overridable policies of a profile, as rclcpp names their values.
 fn effective(q: &QosProfile) -> [(&'static str, ParameterValue); 4] {
     let s = |x: &str| ParameterValue::String(x.to_string());
@@ -87,13 +153,7 @@ fn effective(q: &QosProfile) -> [(&'static str, ParameterValue); 4] {
 /// `ros2 param set`.
 pub fn apply(p: &Parameters, name: &str, value: &ParameterValue) -> Result<Parameters, String> {
     if name.starts_with("qos_overrides.") {
-        // Declared with their effective values; like rclcpp's, they are read at start-up only.
-        return match from_ros(value).map(|v| p.clone().set(name, &v)) {
-            Some(Ok(())) => Err(format!(
-                "{name} takes effect only at start-up: restart the node (with -p {name}:=...) to change it"
-            )),
-            _ => Err(format!("{name}: not a value this override takes")),
-        };
+        return apply_qos_override(p, name, value);
     }
     let Some(row) = spec(name) else {
         return Err(format!("{name} is not a parameter of this node"));
@@ -117,6 +177,34 @@ pub fn apply(p: &Parameters, name: &str, value: &ParameterValue) -> Result<Param
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn descriptors_carry_the_tables_text_range_and_read_only() {
+        let d = descriptor("num_frequencies");
+        assert!(!d.read_only && !d.description.is_empty(), "{d:?}");
+        assert!(
+            matches!(
+                d.range,
+                NumericRange::IntegerRange {
+                    from_value: 1,
+                    to_value: 16,
+                    ..
+                }
+            ),
+            "{d:?}"
+        );
+        let t = descriptor("topics.image");
+        assert!(
+            t.read_only && matches!(t.range, NumericRange::NotSpecified),
+            "{t:?}"
+        );
+        let r = descriptor("roi.scale");
+        assert!(
+            matches!(r.range, NumericRange::FloatingPointRange { .. }),
+            "{r:?}"
+        );
+        assert!(descriptor("qos_overrides./a.subscription.depth").read_only);
+    }
 
     #[test]
     fn qos_overrides_are_declared_with_effective_values_and_read_at_start_up_only() {
@@ -157,6 +245,10 @@ mod tests {
         assert_eq!(d.len(), PARAMETERS.len() + 12);
         let e = apply(&p, name, &ParameterValue::String("best_effort".into())).unwrap_err();
         assert!(e.contains("start-up"), "{e}");
+        // The node's own declarations (the effective values) are accepted.
+        for (n, v) in &d {
+            assert!(apply(&p, n, v).is_ok(), "{n}: {v:?}");
+        }
         let qos = subscription_qos(&p, "/camera/camera_info");
         assert!(matches!(qos.reliability, Reliability::Reliable { .. }));
         assert_eq!(qos.durability, Durability::TransientLocal);
