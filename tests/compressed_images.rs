@@ -313,3 +313,42 @@ fn hostile_images_are_counted_and_their_frames_go_out_without_crops() {
     let grown = rss_kib().saturating_sub(rss_before);
     assert!(grown < 64 * 1024, "RSS grew by {grown} KiB");
 }
+
+#[test]
+fn synth_inspect_and_demo_take_compressed_images() {
+    let dir = common::temp_dir("compressed_cli");
+    for codec in ["jpeg", "png"] {
+        let log = dir.join(format!("{codec}.mcap"));
+        let (code, out, err) = common::kpe(&[
+            "synth",
+            "--out",
+            s(&log),
+            "--frames",
+            "6",
+            "--compressed",
+            codec,
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        let (code, out, err) = common::kpe(&["inspect", s(&log)]);
+        assert_eq!(code, 0, "{out}{err}");
+        let fmt = format!("formats: \"rgb8; {codec} compressed");
+        assert!(
+            out.contains("/camera/image_raw/compressed") && out.contains(&fmt),
+            "{out}"
+        );
+        let (code, out, err) =
+            common::kpe(&["demo", "--out", s(&dir.join(codec)), "--compressed", codec]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(out.contains("200 frames in, 200 encoded"), "{out}");
+        assert!(!out.contains("frames without crops"), "{out}");
+    }
+    let (code, _, err) = common::kpe(&[
+        "synth",
+        "--out",
+        s(&dir.join("x.mcap")),
+        "--compressed",
+        "gif",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("\"gif\" is not jpeg or png"), "{err}");
+}

@@ -18,7 +18,7 @@ use crate::io::shutdown::Shutdown;
 use crate::io::sink::SinkReport;
 use crate::io::wiring::{self, ReplayPlan, Topics, Transports};
 use crate::io::{OutputError, Outputs};
-use crate::pipeline::{Counters, INPUTS, Input, Pipeline, input_row};
+use crate::pipeline::{Counters, INPUTS, ImageTransport, Input, Pipeline, input_row};
 
 /// How to pace and what to write.
 #[derive(Debug, Clone)]
@@ -437,7 +437,11 @@ pub fn replay_file(
 ) -> Result<ReplaySummary, Failure> {
     let log = InputLog::open(input, limit_usize(params.max_message_bytes))?;
     let summary = replay_log(&log, Some(out), params, ros, opts)?;
-    let detections = Topics::new(params, ros).detections;
+    let topics = Topics::new(params, ros);
+    if let Some(hint) = image_transport_hint(params, &topics, &summary) {
+        eprintln!("kpe_node: {hint}");
+    }
+    let detections = topics.detections;
     if summary.topics.contains_key(&detections) {
         return Ok(summary);
     }
@@ -463,6 +467,34 @@ pub fn replay_file(
             held.join(", ")
         }
     )))
+}
+
+/// With crops on, a log that holds only the other image transport's topic gets a line saying
+/// which `image_transport` would read it.
+fn image_transport_hint(
+    params: &Parameters,
+    topics: &Topics,
+    summary: &ReplaySummary,
+) -> Option<String> {
+    if !params.crops_enabled || summary.counters.crops_no_image == 0 {
+        return None;
+    }
+    let has = |t: &str| summary.topics.contains_key(t);
+    match params.image_transport {
+        ImageTransport::Raw if !has(&topics.image) && has(&topics.compressed_image) => {
+            Some(format!(
+                "the log's images are on {} (sensor_msgs/CompressedImage): add -p image_transport:=compressed to crop from them",
+                topics.compressed_image
+            ))
+        }
+        ImageTransport::Compressed if !has(&topics.compressed_image) && has(&topics.image) => {
+            Some(format!(
+                "the log's images are on {} (sensor_msgs/Image): image_transport is compressed, so they were not read",
+                topics.image
+            ))
+        }
+        _ => None,
+    }
 }
 
 /// Several inputs, one output each (`OUT_DIR/<input's name>.mcap`), `jobs` at a time: every

@@ -168,6 +168,7 @@ impl ImageDecoder {
 }
 
 /// Sizes `out` for `width x height` pixels of `format` (rows packed), reusing its buffer.
+#[cfg(feature = "compressed")]
 fn shape_image(out: &mut Image, width: usize, height: usize, format: PixelFormat) {
     let step = width * format.bytes_per_pixel();
     out.width = width as u32;
