@@ -352,3 +352,63 @@ fn synth_inspect_and_demo_take_compressed_images() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("\"gif\" is not jpeg or png"), "{err}");
 }
+
+/// Every `/kpe/encodings` payload of an MCAP file, in order.
+fn encodings_of(path: &Path) -> Vec<Vec<u8>> {
+    let log = kpe_node::io::mcap::InputLog::open(path, 1 << 28).expect("open");
+    let mut out = Vec::new();
+    log.for_each_message(|m| -> Result<(), std::convert::Infallible> {
+        if m.channel.topic == "/kpe/encodings" {
+            out.push(m.data.to_vec());
+        }
+        Ok(())
+    })
+    .expect("read");
+    out
+}
+
+#[test]
+fn png_frames_crop_to_the_same_bytes_as_the_raw_images() {
+    let dir = common::temp_dir("compressed_png_identity");
+    let mut outputs = Vec::new();
+    for (name, extra) in [("raw", None), ("png", Some("png"))] {
+        let (log, out) = (
+            dir.join(format!("{name}.mcap")),
+            dir.join(format!("{name}.out.mcap")),
+        );
+        let mut args = vec!["synth", "--out", s(&log), "--frames", "8", "--images"];
+        if let Some(codec) = extra {
+            args.extend(["--compressed", codec]);
+        }
+        let (code, o, e) = common::kpe(&args);
+        assert_eq!(code, 0, "{o}{e}");
+        let transport = format!(
+            "image_transport:={}",
+            if extra.is_some() { "compressed" } else { "raw" }
+        );
+        let (code, o, e) = common::kpe(&[
+            "replay",
+            s(&log),
+            "--out",
+            s(&out),
+            "--ros-args",
+            "-p",
+            "crops.enabled:=true",
+            "-p",
+            "crops.interpolation:=bicubic",
+            "-p",
+            &transport,
+        ]);
+        assert_eq!(code, 0, "{o}{e}");
+        assert!(
+            o.contains("8 frames in, 8 encoded") && !o.contains("without crops"),
+            "{o}"
+        );
+        outputs.push(encodings_of(&out));
+    }
+    assert_eq!(outputs[0].len(), 8);
+    assert!(
+        outputs[0] == outputs[1],
+        "PNG frames' encodings and crops differ from the raw ones"
+    );
+}
