@@ -15,6 +15,7 @@ pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod type_hash;
 pub mod vision_msgs;
 
 pub use cdr::{CdrError, decode, decode_borrowed, encode, encode_into};

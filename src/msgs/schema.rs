@@ -91,7 +91,8 @@ pub fn fields(definition: &str) -> Vec<(String, String)> {
             let mut parts = line.split_whitespace();
             let ty = parts.next()?;
             let name = parts.next()?;
-            if name.contains('=') {
+            // rosidl's rule: a line is a constant when what follows its type holds an '='.
+            if line[ty.len()..].contains('=') {
                 return None; // a constant
             }
             Some((ty.to_string(), name.to_string()))
