@@ -47,6 +47,14 @@ fn application_files_configure_what_their_application_needs() {
     assert_eq!(arctic.crops_mean, [0.485, 0.456, 0.406]);
     assert_eq!(arctic.crops_std, [0.229, 0.224, 0.225]);
 
+    let wifi = load(&config("params/wifi_compressed_camera.yaml"), "kpe_encoder");
+    assert!(wifi.crops_enabled);
+    assert_eq!(wifi.image_transport, kpe_node::pipeline::ImageTransport::Compressed);
+    let info = wifi
+        .qos_overrides
+        .of("/camera/camera_info", kpe_node::config::Endpoint::Subscription);
+    assert_eq!((info.reliable, info.transient_local), (Some(true), Some(true)));
+
     // Through the command line as the launch files pass them.
     let (code, out, err) = common::kpe(&[
         "encode",
