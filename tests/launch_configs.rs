@@ -49,11 +49,18 @@ fn application_files_configure_what_their_application_needs() {
 
     let wifi = load(&config("params/wifi_compressed_camera.yaml"), "kpe_encoder");
     assert!(wifi.crops_enabled);
-    assert_eq!(wifi.image_transport, kpe_node::pipeline::ImageTransport::Compressed);
-    let info = wifi
-        .qos_overrides
-        .of("/camera/camera_info", kpe_node::config::Endpoint::Subscription);
-    assert_eq!((info.reliable, info.transient_local), (Some(true), Some(true)));
+    assert_eq!(
+        wifi.image_transport,
+        kpe_node::pipeline::ImageTransport::Compressed
+    );
+    let info = wifi.qos_overrides.of(
+        "/camera/camera_info",
+        kpe_node::config::Endpoint::Subscription,
+    );
+    assert_eq!(
+        (info.reliable, info.transient_local),
+        (Some(true), Some(true))
+    );
 
     // Through the command line as the launch files pass them.
     let (code, out, err) = common::kpe(&[

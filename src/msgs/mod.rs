@@ -14,6 +14,7 @@ pub mod lifecycle_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
+pub mod service_defs;
 pub mod std_msgs;
 pub mod type_hash;
 pub mod vision_msgs;

@@ -13,6 +13,7 @@ use std::fmt::Write;
 use sha2::{Digest, Sha256};
 
 use super::schema::{self, short_name};
+use super::service_defs;
 
 /// One field of an individual type description.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -46,10 +47,15 @@ fn primitive_id(base: &str) -> Option<u8> {
     })
 }
 
-/// `pkg/Type` or `Type` (of `package`) as `pkg/msg/Type`.
+/// `pkg/Type` or `Type` (of `package`) as `pkg/msg/Type`; a service's own parts
+/// (`Name_Request`, `Name_Response`, `Name_Event`) are `pkg/srv/...`.
 fn full_name(package: &str, base: &str) -> String {
+    let service_part = ["_Request", "_Response", "_Event"]
+        .iter()
+        .any(|s| base.ends_with(s));
     match base.split_once('/') {
         Some((pkg, ty)) => format!("{pkg}/msg/{}", ty.rsplit('/').next().unwrap_or(ty)),
+        None if service_part => format!("{package}/srv/{base}"),
         None => format!("{package}/msg/{base}"),
     }
 }
@@ -192,9 +198,41 @@ pub fn rihs01_of_json(json: &str) -> String {
     s
 }
 
-/// The embedded definition of `pkg/msg/Type`.
+/// The embedded definition of `pkg/msg/Type`, or of a service's part (`pkg/srv/Name_Request`,
+/// `_Response`, and `_Event` as rosidl makes it: the event info, then at most one request
+/// and one response).
 fn embedded(type_name: &str) -> Option<String> {
-    schema::definition(&short_name(type_name)).map(str::to_string)
+    let short = short_name(type_name);
+    if let Some(text) = schema::definition(&short).or_else(|| service_defs::message(&short)) {
+        return Some(text.to_string());
+    }
+    let (service, part) = type_name.rsplit_once('_')?;
+    let (request, response) = service_defs::service(service)?;
+    let name = service.rsplit('/').next().unwrap_or(service);
+    Some(match part {
+        "Request" => request.to_string(),
+        "Response" => response.to_string(),
+        "Event" => format!(
+            "service_msgs/ServiceEventInfo info\n{name}_Request[<=1] request\n{name}_Response[<=1] response\n"
+        ),
+        _ => return None,
+    })
+}
+
+/// The RIHS01 hash of a service the node serves (`pkg/srv/Name`): of the type rosidl makes
+/// of it, `request_message`, `response_message` and `event_message`.
+pub fn service_hash(service: &str) -> Option<String> {
+    service_defs::service(service)?;
+    let top = |t: &str| match t == service {
+        true => {
+            let name = service.rsplit('/').next().unwrap_or(service);
+            Some(format!(
+                "{name}_Request request_message\n{name}_Response response_message\n{name}_Event event_message\n"
+            ))
+        }
+        false => embedded(t),
+    };
+    hashable_json(service, &top).map(|j| rihs01_of_json(&j))
 }
 
 /// The RIHS01 hash of a message type the node embeds (`pkg/msg/Type`), `None` for one it
@@ -274,6 +312,47 @@ mod tests {
         ] {
             assert_eq!(type_hash(t), Some(format!("RIHS01_{want}")), "{t}");
         }
+    }
+
+    #[test]
+    fn served_services_hash_as_jazzy_publishes_them() {
+        for (srv, want) in [
+            (
+                "GetParameters",
+                "bf9803d5c74cf989a5de3e0c2e99444599a627c7ff75f97b8c05b01003675cbc",
+            ),
+            (
+                "GetParameterTypes",
+                "da199c878688b3e530bdfe3ca8f74cb9fa0c303101e980a9e8f260e25e1c80ca",
+            ),
+            (
+                "SetParameters",
+                "56eed9a67e169f9cb6c1f987bc88f868c14a8fc9f743a263bc734c154015d7e0",
+            ),
+            (
+                "SetParametersAtomically",
+                "0e192ef259c07fc3c07a13191d27002222e65e00ccec653ca05e856f79285fcd",
+            ),
+            (
+                "ListParameters",
+                "3e6062bfbb27bfb8730d4cef2558221f51a11646d78e7bb30a1e83afac3aad9d",
+            ),
+            (
+                "DescribeParameters",
+                "845b484d71eb0673dae682f2e3ba3c4851a65a3dcfb97bddd82c5b57e91e4cff",
+            ),
+        ] {
+            let name = format!("rcl_interfaces/srv/{srv}");
+            assert_eq!(
+                service_hash(&name),
+                Some(format!("RIHS01_{want}")),
+                "{name}"
+            );
+        }
+        for srv in service_defs::SERVED {
+            assert!(service_hash(srv).is_some(), "{srv}");
+        }
+        assert!(service_hash("nope/srv/Nothing").is_none());
     }
 
     #[test]
