@@ -171,7 +171,9 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
     let checked = common::number_after(&all, "20 camera infos; ");
     assert!(checked >= 360, "{all}");
     assert!(
-        all.contains("/detections 20, /camera/image_raw 0, /kpe/encodings 20"),
+        all.contains(
+            "/detections 20, /camera/image_raw 0, /camera/image_raw/compressed 0, /kpe/encodings 20"
+        ),
         "{all}"
     );
     // Unsecured, and certified by another CA: nothing reaches them, and the node encoded
@@ -240,7 +242,7 @@ fn secured_replay_node_and_record_deliver_every_frame() {
     );
     assert!(
         all.contains(
-            "(/camera/camera_info 12, /detections 12, /camera/image_raw 0, /kpe/encodings 10)"
+            "(/camera/camera_info 12, /detections 12, /camera/image_raw 0, /camera/image_raw/compressed 0, /kpe/encodings 10)"
         ),
         "{all}"
     );
