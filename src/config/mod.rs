@@ -21,7 +21,10 @@ pub use parameter_docs::{default_yaml, markdown_table};
 pub use parameter_table::{PARAMETERS, ParamSpec, parameter_names, spec};
 pub use parameters::Parameters;
 pub use params_file::{ParamsFileError, load_params_file, parse_params_file};
-pub use qos_overrides::{Endpoint, POLICIES, QosOverride, QosOverrides, override_name};
+pub use qos_overrides::{
+    Endpoint, POLICIES, PREFIX as QOS_OVERRIDE_PREFIX, QosOverride, QosOverrides, override_name,
+    parse_override_name,
+};
 pub use ros_args::{RosArgs, RosArgsError, split_ros_args};
 pub use text_file::{MAX_TEXT_FILE_BYTES, read_text_file};
 

@@ -96,7 +96,7 @@ impl QosOverride {
 pub struct QosOverrides(BTreeMap<(String, Endpoint), QosOverride>);
 
 /// `(topic, endpoint, policy)` of an override's name.
-fn split(name: &str) -> Result<(&str, Endpoint, &str), ParamError> {
+pub fn parse_override_name(name: &str) -> Result<(&str, Endpoint, &str), ParamError> {
     let rest = name.strip_prefix(PREFIX).unwrap_or(name);
     let mut parts = rest.rsplitn(3, '.');
     let (policy, endpoint, topic) = (parts.next(), parts.next(), parts.next());
@@ -128,7 +128,7 @@ fn split(name: &str) -> Result<(&str, Endpoint, &str), ParamError> {
 impl QosOverrides {
     /// Sets one override from its full parameter name.
     pub fn set(&mut self, name: &str, v: &Value) -> Result<(), ParamError> {
-        let (topic, endpoint, policy) = split(name)?;
+        let (topic, endpoint, policy) = parse_override_name(name)?;
         let mut o = self.of(topic, endpoint);
         o.set(name, policy, v)?;
         self.0.insert((topic.to_string(), endpoint), o);
@@ -137,7 +137,7 @@ impl QosOverrides {
 
     /// The value an override was given, if it was.
     pub fn get(&self, name: &str) -> Option<Value> {
-        let (topic, endpoint, policy) = split(name).ok()?;
+        let (topic, endpoint, policy) = parse_override_name(name).ok()?;
         self.0.get(&(topic.to_string(), endpoint))?.get(policy)
     }
 

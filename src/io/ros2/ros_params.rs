@@ -7,7 +7,10 @@ use ros2_client::qos::{Durability, History, Reliability};
 use serde_yaml::Value;
 
 use super::graph::{publisher_qos, subscription_qos};
-use crate::config::{Endpoint, Kind, PARAMETERS, Parameters, override_name, spec};
+use crate::config::{
+    Endpoint, Kind, PARAMETERS, Parameters, QOS_OVERRIDE_PREFIX, override_name,
+    parse_override_name, spec,
+};
 use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 
 pub fn to_ros(v: &Value) -> ParameterValue {
@@ -101,17 +104,16 @@ fn apply_qos_override(
     name: &str,
     value: &ParameterValue,
 ) -> Result<Parameters, String> {
-    let mut parts = name.rsplitn(3, '.');
-    let (policy, endpoint, topic) = (parts.next(), parts.next(), parts.next());
-    let topic = topic.and_then(|t| t.strip_prefix("qos_overrides."));
-    let qos = match (endpoint, topic) {
-        (Some("subscription"), Some(t)) => subscription_qos(p, t),
-        (Some("publisher"), Some(t)) => publisher_qos(p, t),
-        _ => return Err(format!("{name} is not a parameter of this node")),
+    let Ok((topic, endpoint, policy)) = parse_override_name(name) else {
+        return Err(format!("{name} is not a parameter of this node"));
+    };
+    let qos = match endpoint {
+        Endpoint::Subscription => subscription_qos(p, topic),
+        Endpoint::Publisher => publisher_qos(p, topic),
     };
     let current = effective(&qos)
         .into_iter()
-        .find(|(k, _)| Some(*k) == policy)
+        .find(|(k, _)| *k == policy)
         .map(|(_, v)| v);
     match current {
         Some(v) if &v == value => Ok(p.clone()),
@@ -152,7 +154,7 @@ fn effective(q: &QosProfile) -> [(&'static str, ParameterValue); 4] {
 /// `p` with `name` set to `value`, checked as at start-up; `Err` is the reason given to
 /// `ros2 param set`.
 pub fn apply(p: &Parameters, name: &str, value: &ParameterValue) -> Result<Parameters, String> {
-    if name.starts_with("qos_overrides.") {
+    if name.starts_with(QOS_OVERRIDE_PREFIX) {
         return apply_qos_override(p, name, value);
     }
     let Some(row) = spec(name) else {

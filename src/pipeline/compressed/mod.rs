@@ -108,11 +108,11 @@ impl ImageDecoder {
         limits: DecodeLimits,
     ) -> Result<Image, DecodeError> {
         let format = CompressedFormat::parse(msg.format)?;
-        let (name, codec) = match format.codec {
-            Codec::Jpeg => ("JPEG", format.codec),
-            Codec::Png => ("PNG", format.codec),
+        let name = match format.codec {
+            Codec::Jpeg => "JPEG",
+            Codec::Png => "PNG",
         };
-        if !has_magic(codec, msg.data) {
+        if !has_magic(format.codec, msg.data) {
             return Err(DecodeError::NotThatCodec(name));
         }
         let mut image = std::mem::take(&mut self.spare);
