@@ -5,7 +5,8 @@
 //! kpe_node's work adds.
 
 use futures::StreamExt;
-use ros2_client::{NodeOptions, Publisher, Subscription};
+use kpe_node::io::ros2::middleware::{Publisher, Subscription};
+use ros2_client::NodeOptions;
 
 use kpe_node::config::RosArgs;
 use kpe_node::io::ros2::graph::RELIABLE_10;

@@ -11,5 +11,7 @@ pub mod ros2;
 pub mod shutdown;
 pub mod sink;
 pub mod wiring;
+#[cfg(feature = "zenoh")]
+pub mod zenoh;
 
 pub use outputs::{OutputError, Outputs};

@@ -25,7 +25,7 @@ pub fn service(name: &str) -> Option<(&'static str, &'static str)> {
         "lifecycle_msgs/srv/ChangeState" => ("Transition transition\n", "bool success\n"),
         "lifecycle_msgs/srv/GetState" => ("", "State current_state\n"),
         "lifecycle_msgs/srv/GetAvailableStates" => ("", "State[] available_states\n"),
-        "lifecycle_msgs/srv/GetAvailableTransitions" => {
+        "lifecycle_msgs/srv/GetAvailableTransitions" | "lifecycle_msgs/srv/GetTransitionGraph" => {
             ("", "TransitionDescription[] available_transitions\n")
         }
         _ => return None,
@@ -33,7 +33,7 @@ pub fn service(name: &str) -> Option<(&'static str, &'static str)> {
 }
 
 /// Every service the node serves (`ros2 service list`'s types).
-pub const SERVED: [&str; 10] = [
+pub const SERVED: [&str; 11] = [
     "rcl_interfaces/srv/GetParameters",
     "rcl_interfaces/srv/GetParameterTypes",
     "rcl_interfaces/srv/SetParameters",
@@ -44,10 +44,12 @@ pub const SERVED: [&str; 10] = [
     "lifecycle_msgs/srv/GetState",
     "lifecycle_msgs/srv/GetAvailableStates",
     "lifecycle_msgs/srv/GetAvailableTransitions",
+    "lifecycle_msgs/srv/GetTransitionGraph",
 ];
 
-/// The message types those services use (`pkg/Type`), and `ServiceEventInfo`, which every
-/// service's event message carries.
+/// The message types those services use (`pkg/Type`), `ServiceEventInfo`, which every
+/// service's event message carries, and what a node publishes besides its own topics
+/// (`/rosout`, `/parameter_events`, a managed node's `transition_event`).
 pub fn message(name: &str) -> Option<&'static str> {
     Some(match name {
         "rcl_interfaces/ParameterValue" => {
@@ -80,6 +82,15 @@ pub fn message(name: &str) -> Option<&'static str> {
         }
         "lifecycle_msgs/TransitionEvent" => {
             "uint64 timestamp\nTransition transition\nState start_state\nState goal_state\n"
+        }
+        "rcl_interfaces/Log" => {
+            "byte DEBUG=10\nbyte INFO=20\nbyte WARN=30\nbyte ERROR=40\nbyte FATAL=50\n\
+             builtin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\n\
+             string file\nstring function\nuint32 line\n"
+        }
+        "rcl_interfaces/ParameterEvent" => {
+            "builtin_interfaces/Time stamp\nstring node\nParameter[] new_parameters\n\
+             Parameter[] changed_parameters\nParameter[] deleted_parameters\n"
         }
         "service_msgs/ServiceEventInfo" => {
             "uint8 REQUEST_SENT=0\nuint8 REQUEST_RECEIVED=1\nuint8 RESPONSE_SENT=2\n\

@@ -274,10 +274,13 @@ mod tests {
             type_hash_with("std_msgs/msg/String", &jazzy).as_deref(),
             Some("RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18")
         );
+        let log = Some("RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac");
         assert_eq!(
             type_hash_with("rcl_interfaces/msg/Log", &jazzy).as_deref(),
-            Some("RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac")
+            log
         );
+        // The embedded definition, which the node's /rosout publisher announces.
+        assert_eq!(type_hash("rcl_interfaces/msg/Log").as_deref(), log);
     }
 
     #[test]

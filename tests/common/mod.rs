@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 mod system_packages;
+pub mod type_defs;
 pub use system_packages::*;
 
 use std::io::Write;

@@ -4,13 +4,16 @@
 use std::time::Duration;
 
 use ros2_client::{
-    Context, ContextOptions, CreateError, MessageTypeName, Name, Node, NodeCreateError, NodeName,
-    NodeOptions, Publisher, QosProfile, ServiceMapping, Subscription,
+    CreateError, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, ServiceTypeName,
+    builtin_interfaces::Time,
+    dds::{self, ContextOptions, NodeCreateError, RosoutRaw, ServiceMapping},
     qos::{Durability, History, Reliability, WhenFull},
+    ros2::LogLevel,
 };
-use serde::Serialize;
+use serde::{Serialize, de::DeserializeOwned};
 use thiserror::Error;
 
+use super::middleware::{Publisher, Rmw, Server, Subscription};
 use super::patched_dds::with_max_samples;
 use super::security::{self, Security, SecurityError};
 use crate::config::{
@@ -43,6 +46,14 @@ pub enum GraphError {
     SecurityNotBuilt,
     #[error("spinner thread: {0}")]
     Spinner(#[source] std::io::Error),
+    #[error("RMW_IMPLEMENTATION=rmw_zenoh_cpp, but kpe_node was built without the `zenoh` feature")]
+    ZenohNotBuilt,
+    #[cfg(feature = "zenoh")]
+    #[error(transparent)]
+    Zenoh(#[from] crate::io::zenoh::ZenohError),
+    #[cfg(feature = "zenoh")]
+    #[error(transparent)]
+    ZenohSession(#[from] crate::io::zenoh::SessionError),
 }
 
 /// The sensor-data profile of rclcpp (best effort, volatile, keep last 5).
@@ -177,15 +188,29 @@ pub fn type_name(full: &str) -> Result<MessageTypeName, GraphError> {
     }
 }
 
+/// The middleware's context and node; the node's Zenoh parameter services are answered on a
+/// thread of their own, as the DDS spinner answers them.
+// Made once per run and never moved on the frame path: boxing would buy nothing.
+#[allow(clippy::large_enum_variant)]
+enum Backend {
+    Dds {
+        _context: dds::Context,
+        node: dds::Node,
+    },
+    #[cfg(feature = "zenoh")]
+    Zenoh(super::zenoh_graph::ZenohGraph),
+}
+
 pub struct RosGraph {
-    pub context: Context,
-    pub node: Node,
+    backend: Backend,
     /// What the participant runs with (diagnostics report it).
     pub security: Security,
+    fqn: String,
+    base_name: String,
 }
 
 /// The DDS participant, secured as `security` says; a Permissive fallback is said once.
-fn secured_context(security: &Security) -> Result<Context, GraphError> {
+fn secured_context(security: &Security) -> Result<dds::Context, GraphError> {
     let options = ContextOptions::new().domain_id(domain_id()?);
     let options = match security {
         Security::Off => options,
@@ -207,63 +232,98 @@ fn secured_context(security: &Security) -> Result<Context, GraphError> {
             options
         }
     };
-    Context::with_options(options).map_err(creating("DDS participant"))
+    dds::Context::with_options(options).map_err(creating("DDS participant"))
+}
+
+/// The node's name and namespace after `-r __node:=` / `-r __ns:=`.
+fn node_name(ros: &RosArgs, default_name: &str) -> Result<NodeName, GraphError> {
+    let name = ros
+        .node_name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
+    let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let ns = if ns.starts_with('/') {
+        ns
+    } else {
+        format!("/{ns}")
+    };
+    NodeName::new(&ns, &name).map_err(|e| GraphError::BadNodeName {
+        name,
+        ns,
+        reason: format!("{e:?}"),
+    })
+}
+
+/// A DDS node with rosout and `options`' parameters; its spinner runs on its own thread.
+fn dds_node(
+    context: &dds::Context,
+    name: NodeName,
+    options: NodeOptions,
+) -> Result<dds::Node, GraphError> {
+    let (base, ns) = (name.base_name().to_string(), name.namespace().to_string());
+    let mut node = context
+        .new_node(name, options.enable_rosout(true))
+        .map_err(|e| match e {
+            NodeCreateError::DDS(source) => GraphError::Create {
+                what: "node".into(),
+                source,
+            },
+            NodeCreateError::BadParameter(reason) => GraphError::BadNodeName {
+                name: base,
+                ns,
+                reason,
+            },
+        })?;
+    let spinner = node.spinner().map_err(creating("node spinner"))?;
+    std::thread::Builder::new()
+        .name("ros2-spinner".into())
+        .spawn(move || {
+            let _ = futures::executor::block_on(spinner.spin());
+        })
+        .map_err(GraphError::Spinner)?;
+    Ok(node)
 }
 
 impl RosGraph {
     /// A node named by `-r __node:=` / `-r __ns:=` (default `kpe_encoder` in `/`), with rosout
-    /// and `options`' parameters; its spinner runs on its own thread.
+    /// and `options`' parameters, on the middleware `RMW_IMPLEMENTATION` names.
     pub fn new(
         ros: &RosArgs,
         default_name: &str,
         options: NodeOptions,
     ) -> Result<Self, GraphError> {
-        let name = ros
-            .node_name
-            .clone()
-            .unwrap_or_else(|| default_name.to_string());
-        let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
-        let ns = if ns.starts_with('/') {
-            ns
-        } else {
-            format!("/{ns}")
-        };
+        let name = node_name(ros, default_name)?;
+        let (fqn, base_name) = (name.fully_qualified_name(), name.base_name().to_string());
         let security = security::resolve(
             |k| std::env::var(k).ok(),
-            &ns,
-            &name,
+            name.namespace(),
+            name.base_name(),
             ros.enclave.as_deref(),
         )?;
-        let context = secured_context(&security)?;
-        let node_name = NodeName::new(&ns, &name).map_err(|e| GraphError::BadNodeName {
-            name: name.clone(),
-            ns: ns.clone(),
-            reason: format!("{e:?}"),
-        })?;
-        let mut node = context
-            .new_node(node_name, options.enable_rosout(true))
-            .map_err(|e| match e {
-                NodeCreateError::DDS(source) => GraphError::Create {
-                    what: "node".into(),
-                    source,
-                },
-                NodeCreateError::BadParameter(reason) => GraphError::BadNodeName {
-                    name: name.clone(),
-                    ns: ns.clone(),
-                    reason,
-                },
-            })?;
-        let spinner = node.spinner().map_err(creating("node spinner"))?;
-        std::thread::Builder::new()
-            .name("ros2-spinner".into())
-            .spawn(move || {
-                let _ = futures::executor::block_on(spinner.spin());
-            })
-            .map_err(GraphError::Spinner)?;
+        let backend = match Rmw::chosen() {
+            #[cfg(feature = "zenoh")]
+            Rmw::Zenoh => Backend::Zenoh(super::zenoh_graph::ZenohGraph::new(
+                domain_id()?,
+                name,
+                options,
+                &security,
+            )?),
+            #[cfg(not(feature = "zenoh"))]
+            Rmw::Zenoh => return Err(GraphError::ZenohNotBuilt),
+            Rmw::Dds => {
+                let context = secured_context(&security)?;
+                let node = dds_node(&context, name, options)?;
+                Backend::Dds {
+                    _context: context,
+                    node,
+                }
+            }
+        };
         Ok(Self {
-            context,
-            node,
+            backend,
             security,
+            fqn,
+            base_name,
         })
     }
 
@@ -271,29 +331,56 @@ impl RosGraph {
         NODE_NAME
     }
 
-    /// The DDS topic of ROS topic `topic` (already remapped) and type `ty`.
-    fn topic(
-        &self,
-        topic: &str,
-        ty: &str,
-        qos: &QosProfile,
-    ) -> Result<ros2_client::dds::rustdds::Topic, GraphError> {
-        self.node
-            .create_topic(&topic_name(topic)?, type_name(ty)?, qos)
-            .map_err(creating(format!("topic {topic}")))
+    /// The node's fully qualified name (`/ns/name`).
+    pub fn fully_qualified_name(&self) -> &str {
+        &self.fqn
+    }
+
+    /// Which middleware the node is on.
+    pub fn rmw(&self) -> Rmw {
+        match self.backend {
+            Backend::Dds { .. } => Rmw::Dds,
+            #[cfg(feature = "zenoh")]
+            Backend::Zenoh(_) => Rmw::Zenoh,
+        }
+    }
+
+    /// A line to `/rosout` with the given stamp.
+    pub fn rosout(&self, stamp: Time, level: LogLevel, msg: &str, line: u32) {
+        match &self.backend {
+            Backend::Dds { node, .. } => node.rosout_raw(
+                stamp,
+                level,
+                &self.base_name,
+                msg,
+                file!(),
+                "kpe_node",
+                line,
+            ),
+            #[cfg(feature = "zenoh")]
+            Backend::Zenoh(z) => z.rosout(stamp, level, &self.base_name, msg, line),
+        }
     }
 
     /// A subscription to `topic` (a ROS name, already remapped) of type `ty`.
-    pub fn subscription<M: 'static>(
+    pub fn subscription<M: DeserializeOwned + 'static>(
         &mut self,
         topic: &str,
         ty: &str,
         qos: QosProfile,
     ) -> Result<Subscription<M>, GraphError> {
-        let t = self.topic(topic, ty, &qos)?;
-        self.node
-            .create_subscription(&t, Some(qos))
-            .map_err(creating(format!("subscription to {topic}")))
+        let what = || format!("subscription to {topic}");
+        match &mut self.backend {
+            Backend::Dds { node, .. } => {
+                let t = node
+                    .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
+                    .map_err(creating(format!("topic {topic}")))?;
+                let s = node.create_subscription(&t, Some(qos));
+                Ok(Subscription::Dds(s.map_err(creating(what()))?))
+            }
+            #[cfg(feature = "zenoh")]
+            Backend::Zenoh(z) => Ok(Subscription::Zenoh(z.subscription(topic, ty, qos)?)),
+        }
     }
 
     /// A publisher on `topic` (a ROS name, already remapped) of type `ty`.
@@ -303,10 +390,53 @@ impl RosGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Publisher<M>, GraphError> {
-        let t = self.topic(topic, ty, &qos)?;
-        self.node
-            .create_publisher(&t, Some(qos))
-            .map_err(creating(format!("publisher on {topic}")))
+        let what = || format!("publisher on {topic}");
+        match &mut self.backend {
+            Backend::Dds { node, .. } => {
+                let t = node
+                    .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
+                    .map_err(creating(format!("topic {topic}")))?;
+                let p = node.create_publisher(&t, Some(qos));
+                Ok(Publisher::Dds(p.map_err(creating(what()))?))
+            }
+            #[cfg(feature = "zenoh")]
+            Backend::Zenoh(z) => Ok(Publisher::Zenoh(z.publisher(topic, ty, qos)?)),
+        }
+    }
+
+    /// A server of service `name` (absolute), type `pkg/srv/Type`, in `mapping` on DDS.
+    pub fn server<Q, R>(
+        &mut self,
+        mapping: ServiceMapping,
+        name: &str,
+        ty: &str,
+    ) -> Result<Server<Q, R>, GraphError>
+    where
+        Q: ros2_client::Message + Clone + 'static,
+        R: ros2_client::Message + 'static,
+    {
+        let (service, service_type) = (topic_name(name)?, service_type_name(ty)?);
+        match &mut self.backend {
+            Backend::Dds { node, .. } => node
+                .create_server(mapping, &service, &service_type, RELIABLE_10, RELIABLE_10)
+                .map(Server::Dds)
+                .map_err(creating(format!("service {name}"))),
+            #[cfg(feature = "zenoh")]
+            Backend::Zenoh(z) => Ok(Server::Zenoh(z.server(
+                name,
+                &service,
+                &service_type,
+                ty,
+            )?)),
+        }
+    }
+}
+
+/// `pkg/srv/Type` as ros2-client's service type name.
+pub fn service_type_name(full: &str) -> Result<ServiceTypeName, GraphError> {
+    match full.split('/').collect::<Vec<_>>().as_slice() {
+        [pkg, "srv", t] if !pkg.is_empty() && !t.is_empty() => Ok(ServiceTypeName::new(pkg, t)),
+        _ => Err(GraphError::BadType(full.to_string())),
     }
 }
 

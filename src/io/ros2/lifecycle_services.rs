@@ -6,14 +6,13 @@ use std::cell::Cell;
 use std::pin::Pin;
 
 use futures::{Stream, StreamExt};
-use ros2_client::{
-    Message, Name, Publisher, ReadResult, RmwRequestId, Server, ServiceMapping, ServiceTypeName,
-};
+use ros2_client::{Message, RmwRequestId, dds::ServiceMapping};
 
 use super::graph::{GraphError, RELIABLE_10, RosGraph};
 use super::lifecycle_machine::{
     self as machine, Edge, Outcome, STATES, StateId, UNCONFIGURED, state,
 };
+use super::middleware::{Publisher, Server};
 use crate::msgs::RosMessage;
 use crate::msgs::lifecycle_msgs::{
     ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
@@ -61,26 +60,12 @@ fn server<Q: Message + Clone + 'static, R: Message + 'static>(
     service: &str,
     ty: &str,
 ) -> Result<Server<Q, R>, GraphError> {
-    let fqn = graph.node.fully_qualified_name();
-    let name =
-        Name::new(&fqn, service).map_err(|_| GraphError::BadTopic(format!("{fqn}/{service}")))?;
-    graph
-        .node
-        .create_server(
-            mapping,
-            &name,
-            &ServiceTypeName::new("lifecycle_msgs", ty),
-            RELIABLE_10,
-            RELIABLE_10,
-        )
-        .map_err(|source| GraphError::Create {
-            what: format!("service {fqn}/{service}"),
-            source,
-        })
+    let name = format!("{}/{service}", graph.fully_qualified_name());
+    graph.server(mapping, &name, &format!("lifecycle_msgs/srv/{ty}"))
 }
 
 fn mapped<'a, Q: Message + 'a>(
-    stream: impl Stream<Item = ReadResult<(RmwRequestId, Q)>> + 'a,
+    stream: impl Stream<Item = Result<(RmwRequestId, Q), String>> + 'a,
     f: impl Fn(RmwRequestId, Q) -> Call + 'a,
 ) -> Calls<'a> {
     Box::pin(stream.map(move |r| match r {
@@ -99,7 +84,7 @@ fn wall_ns() -> u64 {
 impl Lifecycle {
     /// The services under the node's own name (`~/change_state`, ...), unconfigured.
     pub fn new(graph: &mut RosGraph, mapping: ServiceMapping) -> Result<Self, GraphError> {
-        let fqn = graph.node.fully_qualified_name();
+        let fqn = graph.fully_qualified_name().to_string();
         Ok(Self {
             change: server(graph, mapping, "change_state", "ChangeState")?,
             get_state: server(graph, mapping, "get_state", "GetState")?,
@@ -132,20 +117,13 @@ impl Lifecycle {
 
     pub fn calls(&self) -> Calls<'_> {
         Box::pin(futures::stream::select_all([
-            mapped(
-                self.change.receive_request_stream(),
-                |id, q: ChangeStateRequest| Call::Change(id, q.transition),
-            ),
-            mapped(self.get_state.receive_request_stream(), |id, _| {
-                Call::GetState(id)
+            mapped(self.change.requests(), |id, q: ChangeStateRequest| {
+                Call::Change(id, q.transition)
             }),
-            mapped(self.states.receive_request_stream(), |id, _| {
-                Call::States(id)
-            }),
-            mapped(self.transitions.receive_request_stream(), |id, _| {
-                Call::Transitions(id)
-            }),
-            mapped(self.graph.receive_request_stream(), |id, _| Call::Graph(id)),
+            mapped(self.get_state.requests(), |id, _| Call::GetState(id)),
+            mapped(self.states.requests(), |id, _| Call::States(id)),
+            mapped(self.transitions.requests(), |id, _| Call::Transitions(id)),
+            mapped(self.graph.requests(), |id, _| Call::Graph(id)),
         ]))
     }
 

@@ -1,10 +1,12 @@
-//! The ROS 2 adapter (ros2-client over RustDDS): the node, record, replay's publishers, and
-//! what they share (the graph, the runtime, the output publisher).
+//! The ROS 2 adapter (ros2-client over RustDDS, or over Zenoh as rmw_zenoh speaks it): the
+//! node, record, replay's publishers, and what they share (the graph, the runtime, the
+//! output publisher).
 
 pub mod diagnostics;
 pub mod graph;
 pub mod lifecycle_machine;
 mod lifecycle_services;
+pub mod middleware;
 pub mod node;
 pub mod patched_dds;
 mod raw_cdr;
@@ -17,6 +19,8 @@ pub mod ros_params;
 pub mod runtime;
 pub mod security;
 mod sequence_gaps;
+#[cfg(feature = "zenoh")]
+mod zenoh_graph;
 
 pub use graph::{GraphError, RosGraph};
 pub use node::{NodeError, run};

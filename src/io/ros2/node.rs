@@ -13,8 +13,7 @@ use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::{
-    Gid, MessageInfo, NodeOptions, Publisher, ReadResult, RmwRequestId, Subscription,
-    ros2::LogLevel as RosLogLevel, rosout::RosoutRaw,
+    Gid, MessageInfo, NodeOptions, ReadResult, RmwRequestId, ros2::LogLevel as RosLogLevel,
 };
 use thiserror::Error;
 
@@ -25,6 +24,7 @@ use super::graph::{
 };
 use super::lifecycle_machine::{ACTIVATING, CLEANINGUP, DEACTIVATING, Edge, Outcome, SHUTTINGDOWN};
 use super::lifecycle_services::{Call, Calls, Lifecycle};
+use super::middleware::{Publisher, Subscription};
 use super::patched_dds::{self, bound_fragmented_samples};
 use super::ros_params;
 use super::runtime::{Shutdown, block_on};
@@ -70,15 +70,8 @@ fn now_stamp() -> Time {
 /// A line to `/rosout`, stamped as the diagnostics are (wall time, or with `use_sim_time`
 /// the latest `/clock`): ros2-client's `rosout!` always stamps wall time.
 fn log(graph: &RosGraph, stamp: Time, level: RosLogLevel, msg: &str) {
-    graph.node.rosout_raw(
-        ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
-        level,
-        graph.node.base_name(),
-        msg,
-        file!(),
-        "kpe_node",
-        line!(),
-    );
+    let stamp = ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec);
+    graph.rosout(stamp, level, msg, line!());
 }
 
 /// The stamp before any `/clock` is read: wall time, or 0 with `use_sim_time`.
@@ -552,7 +545,7 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
 fn log_started(graph: &RosGraph, shell: &Shell, note: &str) {
     let msg = format!(
         "{} started: {} -> {} {note}",
-        graph.node.fully_qualified_name(),
+        graph.fully_qualified_name(),
         shell.topics.detections,
         shell.topics.output,
     );

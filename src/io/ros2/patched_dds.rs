@@ -2,13 +2,24 @@
 //! one place: if a patch is merged upstream under another name, or dropped, this file is
 //! the one to change, and the rest of the project keeps its own names.
 
-use ros2_client::{NodeOptions, Publisher, QosProfile, ServiceMapping};
+use ros2_client::{NodeOptions, QosProfile, dds::ServiceMapping};
 use serde::Serialize;
 
+use super::middleware::Publisher;
+
 /// Frames `publisher` replaced before every reader had acknowledged them (a slow or
-/// unreachable subscriber's loss; RustDDS patch 0007).
+/// unreachable subscriber's loss; RustDDS patch 0007). Zenoh keeps no such count: 0.
 pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
-    ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged(publisher.guid())
+    publisher.dds().map_or(0, |p| {
+        ros2_client::dds::rustdds::keep_last_replacements::replaced_unacknowledged(p.guid())
+    })
+}
+
+/// The RIHS01 hash of `dds_type` that the Zenoh backend's keys carry (ros2-client patch
+/// 0005).
+#[cfg(feature = "zenoh")]
+pub fn register_type_hash(dds_type: &str, rihs01: &str) -> Result<(), String> {
+    ros2_client::zenoh::register_type_hash(dds_type, rihs01)
 }
 
 /// Bounds what DDS fragments may make the process reserve: a fragmented sample may

@@ -9,8 +9,10 @@ use std::path::Path;
 use std::pin::Pin;
 use std::time::Duration;
 
-use futures::stream::{BoxStream, SelectAll, StreamExt};
-use ros2_client::{NodeOptions, Subscription};
+use futures::stream::{LocalBoxStream, SelectAll, StreamExt};
+use ros2_client::NodeOptions;
+
+use super::middleware::Subscription;
 use serde::{Serialize, de::DeserializeOwned};
 
 use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
@@ -45,7 +47,7 @@ pub struct RecordSummary {
 
 type Item = (usize, Result<(Vec<u8>, u64), String>);
 
-fn stream<'a, M>(sub: &'a Subscription<M>, idx: usize) -> BoxStream<'a, Item>
+fn stream<'a, M>(sub: &'a Subscription<M>, idx: usize) -> LocalBoxStream<'a, Item>
 where
     M: 'static + DeserializeOwned + Serialize + Send + Sync,
 {
@@ -61,7 +63,7 @@ where
             });
             (idx, item)
         })
-        .boxed()
+        .boxed_local()
 }
 
 /// The subscriptions, typed; kept apart from their streams, which borrow them.
@@ -77,7 +79,7 @@ struct Subs {
 
 impl Subs {
     /// One stream of every subscription's messages, each tagged with its topic's index.
-    fn streams(&self) -> SelectAll<BoxStream<'_, Item>> {
+    fn streams(&self) -> SelectAll<LocalBoxStream<'_, Item>> {
         let mut all = SelectAll::new();
         self.infos.iter().for_each(|(i, s)| all.push(stream(s, *i)));
         self.dets.iter().for_each(|(i, s)| all.push(stream(s, *i)));

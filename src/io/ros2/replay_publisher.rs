@@ -6,7 +6,9 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use ros2_client::{NodeOptions, Publisher, QosProfile};
+use ros2_client::{NodeOptions, QosProfile};
+
+use super::middleware::Publisher;
 
 use super::graph::{GraphError, RosGraph, SENSOR_DATA};
 use super::raw_cdr::RawCdr;

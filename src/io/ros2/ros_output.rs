@@ -1,9 +1,10 @@
 //! `RosOutput`: the encodings' ROS 2 publisher, as the node and `replay --publish ros2`
 //! share it. Frames arrive as ready CDR and go out without another serialisation.
 
-use ros2_client::{Publisher, QosProfile};
+use ros2_client::QosProfile;
 
 use super::graph::{GraphError, RosGraph};
+use super::middleware::Publisher;
 use super::patched_dds::replaced_unacknowledged;
 use super::raw_cdr::RawCdr;
 

@@ -1,0 +1,47 @@
+#!/bin/bash
+# Two Zenoh routers linked to each other (A on 7447, the node's default; B on 7448, which
+# connects to A), kpe_node on A over rmw_zenoh's protocol, and the Zenoh peer on B.
+# Env: KPE, PY, DEFS, MODE (frames | bad | lifecycle | outage). Run inside netns.sh.
+set -u
+peers="$(dirname "$0")/../peers"
+log=$(mktemp -d)
+start_router() { "$PY" "$peers/zenoh_peer.py" router "$@" >>"$log/routers.out" 2>&1 & }
+start_router tcp/127.0.0.1:7447
+ra=$!
+start_router tcp/127.0.0.1:7448 tcp/127.0.0.1:7447
+rb=$!
+node_args=(run)
+[ "$MODE" = lifecycle ] && node_args+=(--lifecycle)
+RMW_IMPLEMENTATION=rmw_zenoh_cpp ZENOH_ROUTER_CHECK_ATTEMPTS=5 \
+  "$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
+node=$!
+peer_args=("$MODE" tcp/127.0.0.1:7448 "$DEFS")
+case "$MODE" in
+  frames) peer_args+=(30) ;;
+  outage) peer_args+=("$log/marks") ;;
+esac
+timeout 120 "$PY" "$peers/zenoh_peer.py" "${peer_args[@]}" &
+peer=$!
+if [ "$MODE" = outage ]; then
+  # Frames flow for 3 s, router A is gone for 5 s, then 4 s more after it is back.
+  sleep 3
+  kill -KILL $ra; wait $ra 2>/dev/null
+  echo "router A down" >&2
+  sleep 5
+  start_router tcp/127.0.0.1:7447
+  ra=$!
+  echo "up $(date +%s.%N)" >"$log/marks"
+  sleep 4
+  echo stop >"$log/marks"
+fi
+wait $peer
+rc=$?
+kill -INT $node
+wait $node
+nrc=$?
+kill -KILL $ra $rb 2>/dev/null
+wait $ra $rb 2>/dev/null
+echo "peer=$rc node=$nrc"
+cat "$log/node.err"
+[ $rc -ne 0 ] && cat "$log/routers.out"
+[ $rc -eq 0 ] && [ $nrc -eq 0 ]
