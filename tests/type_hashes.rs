@@ -43,3 +43,37 @@ fn type_hashes_of_messages_and_services_agree_with_zenoh_ros2_sdk() {
         println!("{srv}: {ours}");
     }
 }
+
+/// The DDS topics of the node's endpoints, with their types (`pkg/msg/Type` or `pkg/srv/Type`).
+const DDS_ENDPOINTS: [(&str, &str); 6] = [
+    ("rt/camera/camera_info", "sensor_msgs/msg/CameraInfo"),
+    ("rt/detections", "vision_msgs/msg/Detection2DArray"),
+    ("rt/kpe/encodings", "kpe_msgs/msg/RoiEncodingArray"),
+    ("rt/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
+    ("rt/rosout", "rcl_interfaces/msg/Log"),
+    (
+        "rq/kpe_encoder/list_parametersRequest",
+        "rcl_interfaces/srv/ListParameters",
+    ),
+];
+
+#[test]
+fn a_cyclone_peer_reads_the_type_hash_in_each_dds_endpoints_user_data() {
+    let topics: Vec<&str> = DDS_ENDPOINTS.iter().map(|(t, _)| *t).collect();
+    let (ok, out) = common::in_netns("node_typehash.sh", &[("TOPICS", &topics.join(" "))]);
+    assert!(ok, "{out}");
+    let json = out
+        .lines()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or_else(|| panic!("{out}"));
+    let seen: serde_json::Value = serde_json::from_str(json).expect("json");
+    for (topic, ty) in DDS_ENDPOINTS {
+        let hash = match ty.contains("/srv/") {
+            true => service_hash(ty),
+            false => type_hash(ty),
+        };
+        let want = format!("typehash={};", hash.expect(ty));
+        assert_eq!(seen[topic].as_str(), Some(want.as_str()), "{topic}");
+        println!("{topic}: {want}");
+    }
+}

@@ -16,6 +16,7 @@ use thiserror::Error;
 use super::middleware::{Publisher, Rmw, Server, Subscription};
 use super::patched_dds::with_max_samples;
 use super::security::{self, Security, SecurityError};
+use super::type_hashes;
 use crate::config::{
     Endpoint, NODE_NAME, OutputHistory, Parameters, QosInput, QosOverride, RosArgs,
 };
@@ -300,6 +301,7 @@ impl RosGraph {
             name.base_name(),
             ros.enclave.as_deref(),
         )?;
+        type_hashes::register_built_in()?;
         let backend = match Rmw::chosen() {
             #[cfg(feature = "zenoh")]
             Rmw::Zenoh => Backend::Zenoh(super::zenoh_graph::ZenohGraph::new(
@@ -370,6 +372,7 @@ impl RosGraph {
         qos: QosProfile,
     ) -> Result<Subscription<M>, GraphError> {
         let what = || format!("subscription to {topic}");
+        type_hashes::register(ty)?;
         match &mut self.backend {
             Backend::Dds { node, .. } => {
                 let t = node
@@ -391,6 +394,7 @@ impl RosGraph {
         qos: QosProfile,
     ) -> Result<Publisher<M>, GraphError> {
         let what = || format!("publisher on {topic}");
+        type_hashes::register(ty)?;
         match &mut self.backend {
             Backend::Dds { node, .. } => {
                 let t = node
@@ -416,18 +420,14 @@ impl RosGraph {
         R: ros2_client::Message + 'static,
     {
         let (service, service_type) = (topic_name(name)?, service_type_name(ty)?);
+        type_hashes::register(ty)?;
         match &mut self.backend {
             Backend::Dds { node, .. } => node
                 .create_server(mapping, &service, &service_type, RELIABLE_10, RELIABLE_10)
                 .map(Server::Dds)
                 .map_err(creating(format!("service {name}"))),
             #[cfg(feature = "zenoh")]
-            Backend::Zenoh(z) => Ok(Server::Zenoh(z.server(
-                name,
-                &service,
-                &service_type,
-                ty,
-            )?)),
+            Backend::Zenoh(z) => Ok(Server::Zenoh(z.server(name, &service, &service_type)?)),
         }
     }
 }

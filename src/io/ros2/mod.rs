@@ -19,6 +19,7 @@ pub mod ros_params;
 pub mod runtime;
 pub mod security;
 mod sequence_gaps;
+pub mod type_hashes;
 #[cfg(feature = "zenoh")]
 mod zenoh_graph;
 

@@ -15,11 +15,10 @@ pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
     })
 }
 
-/// The RIHS01 hash of `dds_type` that the Zenoh backend's keys carry (ros2-client patch
-/// 0005).
-#[cfg(feature = "zenoh")]
+/// The RIHS01 hash of `dds_type` that Zenoh keys and DDS USER_DATA carry (ros2-client
+/// patches 0005 and 0008).
 pub fn register_type_hash(dds_type: &str, rihs01: &str) -> Result<(), String> {
-    ros2_client::zenoh::register_type_hash(dds_type, rihs01)
+    ros2_client::register_type_hash(dds_type, rihs01)
 }
 
 /// Bounds what DDS fragments may make the process reserve: a fragmented sample may

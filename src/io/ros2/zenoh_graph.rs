@@ -1,7 +1,8 @@
 //! The node on rmw_zenoh's protocol: a ros2-client Zenoh context and node, the session
 //! configured and the router looked for as rmw_zenoh does (`io::zenoh`), every type's RIHS01
-//! hash registered before its first entity (so keys and liveliness tokens carry it), the
-//! parameter services answered on a thread of their own, and `/rosout` stamped by the caller.
+//! hash registered before its first entity (`type_hashes`: keys and liveliness tokens carry
+//! it), the parameter services answered on a thread of their own, and `/rosout` stamped by
+//! the caller.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,7 +20,6 @@ use serde::{Serialize, de::DeserializeOwned};
 use super::graph::{GraphError, topic_name, type_name};
 use super::security::Security;
 use crate::io::zenoh::{self as session, ZenohError};
-use crate::msgs::type_hash;
 
 /// How often the parameter thread answers pending requests.
 const PARAMETER_POLL: Duration = Duration::from_millis(5);
@@ -47,41 +47,6 @@ impl Drop for ZenohGraph {
     }
 }
 
-/// The DDS name of a `pkg/msg/Type` or `pkg/srv/Type`, as rmw_zenoh's keys spell it.
-fn dds_type(ty: &str) -> String {
-    let mut parts = ty.splitn(3, '/');
-    let (pkg, kind, name) = (
-        parts.next().unwrap_or(""),
-        parts.next().unwrap_or(""),
-        parts.next().unwrap_or(""),
-    );
-    format!("{pkg}::{kind}::dds_::{name}_")
-}
-
-/// Registers the hash of `ty` (a message or a service) with ros2-client's Zenoh backend.
-fn register(ty: &str) -> Result<(), GraphError> {
-    let hash = match ty.contains("/srv/") {
-        true => type_hash::service_hash(ty),
-        false => type_hash::type_hash(ty),
-    };
-    let hash = hash.ok_or_else(|| GraphError::BadType(format!("{ty} (no definition to hash)")))?;
-    super::patched_dds::register_type_hash(&dds_type(ty), &hash)
-        .map_err(|reason| GraphError::BadType(format!("{ty}: {reason}")))
-}
-
-/// Every type the Zenoh backend creates entities of by itself: the parameter services and
-/// their events, and rosout.
-const BUILT_IN: [&str; 8] = [
-    "rcl_interfaces/srv/DescribeParameters",
-    "rcl_interfaces/srv/GetParameters",
-    "rcl_interfaces/srv/GetParameterTypes",
-    "rcl_interfaces/srv/ListParameters",
-    "rcl_interfaces/srv/SetParameters",
-    "rcl_interfaces/srv/SetParametersAtomically",
-    "rcl_interfaces/msg/ParameterEvent",
-    "rcl_interfaces/msg/Log",
-];
-
 impl ZenohGraph {
     pub fn new(
         domain: u16,
@@ -95,7 +60,6 @@ impl ZenohGraph {
                  (use Zenoh's TLS and access control in ZENOH_SESSION_CONFIG_URI)"
             );
         }
-        BUILT_IN.iter().try_for_each(|ty| register(ty))?;
         let env = |k: &str| std::env::var(k).ok();
         let config = session::open_session_config(env)?;
         let check = session::router_check(env)?;
@@ -144,7 +108,6 @@ impl ZenohGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Subscription<M>, GraphError> {
-        register(ty)?;
         let t = self
             .node
             .create_topic(&topic_name(topic)?, type_name(ty)?, &qos);
@@ -167,9 +130,7 @@ impl ZenohGraph {
         name: &str,
         service: &Name,
         service_type: &ServiceTypeName,
-        ty: &str,
     ) -> Result<Server<Q, R>, GraphError> {
-        register(ty)?;
         self.node
             .create_server(service, service_type)
             .map_err(|e| ZenohError::Entity(format!("service {name}: {e}")).into())
@@ -182,25 +143,7 @@ fn publisher_on<M: Serialize>(
     ty: &str,
     qos: QosProfile,
 ) -> Result<Publisher<M>, GraphError> {
-    register(ty)?;
     let t = node.create_topic(&topic_name(topic)?, type_name(ty)?, &qos);
     node.create_publisher(&t, Some(qos))
         .map_err(|e| ZenohError::Entity(format!("publisher on {topic}: {e}")).into())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::dds_type;
-
-    #[test]
-    fn dds_type_names_as_rmw_zenoh_keys_spell_them() {
-        assert_eq!(
-            dds_type("sensor_msgs/msg/CameraInfo"),
-            "sensor_msgs::msg::dds_::CameraInfo_"
-        );
-        assert_eq!(
-            dds_type("lifecycle_msgs/srv/ChangeState"),
-            "lifecycle_msgs::srv::dds_::ChangeState_"
-        );
-    }
 }
