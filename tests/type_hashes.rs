@@ -4,15 +4,11 @@
 
 mod common;
 
-use common::type_defs::{self, GRAPH_MESSAGES, TYPES};
+use common::type_defs::{
+    self, BOUNDED_SEQUENCES, DESCRIBE_PARAMETERS_JAZZY, GRAPH_MESSAGES, TYPES,
+};
 use kpe_node::msgs::service_defs::SERVED;
 use kpe_node::msgs::type_hash::{service_hash, type_hash};
-
-/// The one served service with bounded sequences (ParameterDescriptor's ranges), and its
-/// hash as Jazzy publishes it.
-const BOUNDED_SEQUENCES: &str = "rcl_interfaces/srv/DescribeParameters";
-const DESCRIBE_PARAMETERS_JAZZY: &str =
-    "RIHS01_845b484d71eb0673dae682f2e3ba3c4851a65a3dcfb97bddd82c5b57e91e4cff";
 
 #[test]
 fn type_hashes_of_messages_and_services_agree_with_zenoh_ros2_sdk() {

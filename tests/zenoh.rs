@@ -36,28 +36,39 @@ fn encodings_cross_two_routers_each_once_in_order_and_checked_in_f64() {
     );
     assert!(line(&out, "list_parameters: ").contains("names"), "{out}");
     assert!(
+        line(&out, "describe_parameters: ").contains("num_frequencies in [1,"),
+        "{out}"
+    );
+    assert!(
         line(&out, "kpe_node: ").contains("30 frames in, 30 encoded, 30 published"),
         "{out}"
     );
-    println!("{frames}");
+    println!("{frames}\n{}", line(&out, "encodings: "));
+}
+
+#[test]
+fn replay_publishes_over_zenoh() {
+    let out = routers("replay");
+    assert!(
+        line(&out, "listen: ").contains("30 encodings once and in order"),
+        "{out}"
+    );
 }
 
 #[test]
 fn bad_samples_over_zenoh_are_counted_and_dropped() {
     let out = routers("bad");
-    assert!(
-        line(&out, "bad: ").contains("3 bad samples counted and dropped"),
-        "{out}"
-    );
+    let l = line(&out, "bad: ");
+    assert!(l.contains("3 bad samples counted and dropped"), "{out}");
+    println!("{l}");
 }
 
 #[test]
 fn lifecycle_transitions_answered_over_zenoh() {
     let out = routers("lifecycle");
-    assert!(
-        line(&out, "lifecycle: ").contains("configured and activated"),
-        "{out}"
-    );
+    let l = line(&out, "lifecycle: ");
+    assert!(l.contains("configured and activated"), "{out}");
+    println!("{l}");
 }
 
 #[test]

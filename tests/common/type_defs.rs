@@ -5,6 +5,13 @@
 use kpe_node::msgs::schema::{definition, full_definition, short_name};
 use kpe_node::msgs::service_defs::{self, SERVED};
 
+/// The one served service with bounded sequences (ParameterDescriptor's ranges), and its
+/// hash as Jazzy publishes it: zenoh-ros2-sdk 0.1.8 has no bounded sequences, so the peers
+/// are given this one.
+pub const BOUNDED_SEQUENCES: &str = "rcl_interfaces/srv/DescribeParameters";
+pub const DESCRIBE_PARAMETERS_JAZZY: &str =
+    "RIHS01_845b484d71eb0673dae682f2e3ba3c4851a65a3dcfb97bddd82c5b57e91e4cff";
+
 /// The message types the served services use, as `pkg/msg/Type`.
 const SERVICE_MESSAGES: [&str; 11] = [
     "rcl_interfaces/ParameterValue",
@@ -117,5 +124,9 @@ pub fn all() -> serde_json::Value {
     for (t, uses) in GRAPH_MESSAGES {
         defs.insert(t.to_string(), graph_definitions(t, uses).into());
     }
-    serde_json::json!({"messages": defs, "services": service_definitions()})
+    serde_json::json!({
+        "messages": defs,
+        "services": service_definitions(),
+        "jazzy_hashes": {BOUNDED_SEQUENCES: DESCRIBE_PARAMETERS_JAZZY},
+    })
 }

@@ -11,8 +11,11 @@ usage: zenoh_peer.py router LISTEN [CONNECT]      a Zenoh router until SIGTERM
        zenoh_peer.py lifecycle ROUTER DEFS         configure + activate over Zenoh, then frames
        zenoh_peer.py outage ROUTER DEFS MARKS      frames at 30 Hz until the file MARKS says
                                                   "stop"; gaps and resume times to stdout
+       zenoh_peer.py listen ROUTER DEFS N READY    N encodings (a replay's), once and in order;
+                                                  touches READY once subscribed
 ROUTER: the endpoint to connect to (tcp/127.0.0.1:7448). DEFS: JSON
-{type: {pkg/msg/Type: definition}} and {"services": {...}} as type_hash_peer.py reads.
+{type: {pkg/msg/Type: definition}} and {"services": {...}} as type_hash_peer.py reads, and
+"jazzy_hashes": {type: hash} for what zenoh-ros2-sdk cannot hash (bounded sequences).
 """
 
 import json
@@ -76,6 +79,9 @@ class Peer:
         self.next_id = 1
 
     def hash(self, ty):
+        # Jazzy's published hash where the SDK cannot compute it (bounded sequences).
+        if ty in self.defs.get("jazzy_hashes", {}):
+            return self.defs["jazzy_hashes"][ty]
         if "/srv/" in ty:
             sv = self.defs["services"][ty]
             return compute_service_type_hash(ty, sv["request"] or "# (empty)\n", sv["response"], sv["deps"])
@@ -218,6 +224,10 @@ def frames(endpoint, defs, n):
     names = p.call("list_parameters", "rcl_interfaces/srv/ListParameters", req, T.ListParametersResponse, 1).result.names
     assert "num_frequencies" in names and "topics.output" in names, names
     print(f"list_parameters: {len(names)} names", flush=True)
+    dq, dr = T.parameter_services(False)["describe_parameters"]
+    d = p.call("describe_parameters", "rcl_interfaces/srv/DescribeParameters", dq(names=["num_frequencies"]), dr, 2).descriptors[0]
+    assert d.description and d.integer_range and d.integer_range[0].from_value >= 1, d
+    print(f"describe_parameters: num_frequencies in [{d.integer_range[0].from_value}, {d.integer_range[0].to_value}]", flush=True)
     sent = []
     for i in range(n):
         sent.append(send(info, det, i))
@@ -225,6 +235,8 @@ def frames(endpoint, defs, n):
     wait_for(f"{n} encodings", lambda: len(enc) >= n)
     time.sleep(0.5)  # a duplicate would have come by now
     rois = check_in_order(list(enc), sent)
+    size = sum(len(m.serialize()) for _, m in enc) / len(enc)
+    print(f"encodings: {size:.0f} bytes per frame of 20 boxes (sparse, L = {L})", flush=True)
     wait_for("diagnostics counting the inputs", lambda: diag_value(diag, "detections received") == str(n), 10)
     print(f"frames: {n} encodings once and in order, {rois} rois checked in f64; node counted {n} detections", flush=True)
 
@@ -295,6 +307,17 @@ def outage(endpoint, defs, marks):
           f"resumed {after[0] - up:.2f} s after the router came back", flush=True)
 
 
+def listen(endpoint, defs, n, ready):
+    p = Peer(endpoint, defs)
+    enc = p.subscribe("/kpe/encodings", "kpe_msgs/msg/RoiEncodingArray", T.RoiEncodingArray)
+    open(ready, "w").close()
+    wait_for(f"{n} encodings", lambda: len(enc) >= n, 60)
+    time.sleep(0.5)
+    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for _, m in enc]
+    assert len(stamps) == n and stamps == sorted(set(stamps)), stamps
+    print(f"listen: {n} encodings once and in order", flush=True)
+
+
 if __name__ == "__main__":
     a = sys.argv[1:]
     if a[:1] == ["router"] and len(a) in (2, 3):
@@ -307,5 +330,7 @@ if __name__ == "__main__":
         lifecycle(a[1], a[2])
     elif a[:1] == ["outage"] and len(a) == 4:
         outage(a[1], a[2], a[3])
+    elif a[:1] == ["listen"] and len(a) == 5:
+        listen(a[1], a[2], int(a[3]), a[4])
     else:
         sys.exit(__doc__)

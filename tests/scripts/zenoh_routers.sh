@@ -1,7 +1,7 @@
 #!/bin/bash
 # Two Zenoh routers linked to each other (A on 7447, the node's default; B on 7448, which
 # connects to A), kpe_node on A over rmw_zenoh's protocol, and the Zenoh peer on B.
-# Env: KPE, PY, DEFS, MODE (frames | bad | lifecycle | outage). Run inside netns.sh.
+# Env: KPE, PY, DEFS, MODE (frames | bad | lifecycle | outage | replay). Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
@@ -10,10 +10,27 @@ start_router tcp/127.0.0.1:7447
 ra=$!
 start_router tcp/127.0.0.1:7448 tcp/127.0.0.1:7447
 rb=$!
+export RMW_IMPLEMENTATION=rmw_zenoh_cpp ZENOH_ROUTER_CHECK_ATTEMPTS=5
+if [ "$MODE" = replay ]; then
+  # replay --publish ros2 on Zenoh, once the listener has subscribed.
+  "$KPE" synth --out "$log/in.mcap" --frames 30 >/dev/null || exit 1
+  timeout 120 "$PY" "$peers/zenoh_peer.py" listen tcp/127.0.0.1:7448 "$DEFS" 30 "$log/ready" &
+  peer=$!
+  for _ in $(seq 1 300); do [ -e "$log/ready" ] && break; sleep 0.1; done
+  "$KPE" replay "$log/in.mcap" --out "$log/out.mcap" --publish ros2 --rate 5 --delay 2 >"$log/node.out" 2>"$log/node.err"
+  nrc=$?
+  wait $peer
+  rc=$?
+  kill -KILL $ra $rb 2>/dev/null
+  wait $ra $rb 2>/dev/null
+  echo "peer=$rc replay=$nrc"
+  cat "$log/node.out" "$log/node.err"
+  [ $rc -eq 0 ] && [ $nrc -eq 0 ]
+  exit
+fi
 node_args=(run)
 [ "$MODE" = lifecycle ] && node_args+=(--lifecycle)
-RMW_IMPLEMENTATION=rmw_zenoh_cpp ZENOH_ROUTER_CHECK_ATTEMPTS=5 \
-  "$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
+"$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
 node=$!
 peer_args=("$MODE" tcp/127.0.0.1:7448 "$DEFS")
 case "$MODE" in

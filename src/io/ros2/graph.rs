@@ -4,58 +4,22 @@
 use std::time::Duration;
 
 use ros2_client::{
-    CreateError, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, ServiceTypeName,
+    CreateError, NodeName, NodeOptions, QosProfile,
     builtin_interfaces::Time,
     dds::{self, ContextOptions, NodeCreateError, RosoutRaw, ServiceMapping},
     qos::{Durability, History, Reliability, WhenFull},
     ros2::LogLevel,
 };
 use serde::{Serialize, de::DeserializeOwned};
-use thiserror::Error;
 
 use super::middleware::{Publisher, Rmw, Server, Subscription};
+pub use super::names::{GraphError, service_type_name, topic_name, type_name};
 use super::patched_dds::with_max_samples;
-use super::security::{self, Security, SecurityError};
+use super::security::{self, Security};
 use super::type_hashes;
 use crate::config::{
     Endpoint, NODE_NAME, OutputHistory, Parameters, QosInput, QosOverride, RosArgs,
 };
-
-#[derive(Debug, Error)]
-pub enum GraphError {
-    #[error("ROS_DOMAIN_ID {0:?} is not a domain id (0-232)")]
-    BadDomain(String),
-    #[error("node name {name:?} in namespace {ns:?}: {reason}")]
-    BadNodeName {
-        name: String,
-        ns: String,
-        reason: String,
-    },
-    #[error("topic name {0:?} is not a valid ROS 2 name")]
-    BadTopic(String),
-    #[error("type name {0:?} is not pkg/msg/Type")]
-    BadType(String),
-    #[error("{what}: {source}")]
-    Create {
-        what: String,
-        #[source]
-        source: CreateError,
-    },
-    #[error(transparent)]
-    Security(#[from] SecurityError),
-    #[error("ROS_SECURITY_STRATEGY=Enforce, but kpe_node was built without the `security` feature")]
-    SecurityNotBuilt,
-    #[error("spinner thread: {0}")]
-    Spinner(#[source] std::io::Error),
-    #[error("RMW_IMPLEMENTATION=rmw_zenoh_cpp, but kpe_node was built without the `zenoh` feature")]
-    ZenohNotBuilt,
-    #[cfg(feature = "zenoh")]
-    #[error(transparent)]
-    Zenoh(#[from] crate::io::zenoh::ZenohError),
-    #[cfg(feature = "zenoh")]
-    #[error(transparent)]
-    ZenohSession(#[from] crate::io::zenoh::SessionError),
-}
 
 /// The sensor-data profile of rclcpp (best effort, volatile, keep last 5).
 pub const SENSOR_DATA: QosProfile = QosProfile {
@@ -170,22 +134,6 @@ pub fn service_mapping() -> ServiceMapping {
     {
         Ok("rmw_cyclonedds_cpp") => ServiceMapping::Cyclone,
         _ => ServiceMapping::Enhanced,
-    }
-}
-
-/// A ROS 2 topic name, absolute or relative to the node's namespace.
-pub fn topic_name(topic: &str) -> Result<Name, GraphError> {
-    Name::parse(topic).map_err(|_| GraphError::BadTopic(topic.to_string()))
-}
-
-/// `pkg/msg/Type` (or `pkg/Type`) as ros2-client's type name.
-pub fn type_name(full: &str) -> Result<MessageTypeName, GraphError> {
-    let parts: Vec<&str> = full.split('/').collect();
-    match parts.as_slice() {
-        [pkg, "msg", t] | [pkg, t] if !pkg.is_empty() && !t.is_empty() => {
-            Ok(MessageTypeName::new(pkg, t))
-        }
-        _ => Err(GraphError::BadType(full.to_string())),
     }
 }
 
@@ -429,14 +377,6 @@ impl RosGraph {
             #[cfg(feature = "zenoh")]
             Backend::Zenoh(z) => Ok(Server::Zenoh(z.server(name, &service, &service_type)?)),
         }
-    }
-}
-
-/// `pkg/srv/Type` as ros2-client's service type name.
-pub fn service_type_name(full: &str) -> Result<ServiceTypeName, GraphError> {
-    match full.split('/').collect::<Vec<_>>().as_slice() {
-        [pkg, "srv", t] if !pkg.is_empty() && !t.is_empty() => Ok(ServiceTypeName::new(pkg, t)),
-        _ => Err(GraphError::BadType(full.to_string())),
     }
 }
 

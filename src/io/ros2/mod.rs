@@ -7,6 +7,7 @@ pub mod graph;
 pub mod lifecycle_machine;
 mod lifecycle_services;
 pub mod middleware;
+mod names;
 pub mod node;
 pub mod patched_dds;
 mod raw_cdr;

@@ -3,7 +3,7 @@
 //! made: rmw_zenoh keys and liveliness tokens carry it, and each DDS endpoint announces it in
 //! USER_DATA (`typehash=RIHS01_...;`) as Jazzy's RMWs do.
 
-use super::graph::GraphError;
+use super::names::GraphError;
 use crate::msgs::type_hash;
 
 /// The DDS name of a `pkg/msg/Type` or `pkg/srv/Type`, as rmw_zenoh's keys spell it.

@@ -17,7 +17,7 @@ use ros2_client::{
 };
 use serde::{Serialize, de::DeserializeOwned};
 
-use super::graph::{GraphError, topic_name, type_name};
+use super::names::{GraphError, topic_name, type_name};
 use super::security::Security;
 use crate::io::zenoh::{self as session, ZenohError};
 
