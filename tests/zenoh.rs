@@ -47,6 +47,24 @@ fn encodings_cross_two_routers_each_once_in_order_and_checked_in_f64() {
 }
 
 #[test]
+fn record_writes_what_crossed_zenoh() {
+    let out = routers("record");
+    assert!(
+        line(&out, "frames: ").contains("30 encodings once and in order"),
+        "{out}"
+    );
+    let json = out
+        .lines()
+        .find(|l| l.starts_with("{\"counts\""))
+        .unwrap_or_else(|| panic!("{out}"));
+    let v: serde_json::Value = serde_json::from_str(json).expect("json");
+    for topic in ["/camera/camera_info", "/detections", "/kpe/encodings"] {
+        assert_eq!(v["counts"][topic], 30, "{topic}: {out}");
+        assert_eq!(v["distinct_stamps"][topic], 30, "{topic}: {out}");
+    }
+}
+
+#[test]
 fn replay_publishes_over_zenoh() {
     let out = routers("replay");
     assert!(

@@ -4,8 +4,9 @@ attachments, name mangling, QoS strings and RIHS01 hashes, and Cyclone DDS's Pyt
 types for CDR (no DDS participant is made: nothing goes over DDS).
 
 usage: zenoh_peer.py router LISTEN [CONNECT]      a Zenoh router until SIGTERM
-       zenoh_peer.py frames ROUTER DEFS N         camera info + detections in, N encodings out,
-                                                  each checked in f64; the graph; a parameter call
+       zenoh_peer.py frames ROUTER DEFS N [SUBS]  camera info + detections in, N encodings out,
+                                                  each checked in f64; the graph; parameter calls;
+                                                  SUBS: the sessions subscribed to the inputs (1)
        zenoh_peer.py bad ROUTER DEFS               a sample without attachment, one with a wrong
                                                   hash, a truncated one; then a good frame
        zenoh_peer.py lifecycle ROUTER DEFS         configure + activate over Zenoh, then frames
@@ -120,13 +121,14 @@ class Peer:
         """Every liveliness token in the domain, as rmw_zenoh's graph cache reads them."""
         return [str(r.ok.key_expr) for r in self.s.liveliness().get(f"@ros2_lv/{DOMAIN}/**", timeout=3) if r.ok]
 
-    def wait_node(self, subs, timeout=30):
-        """Waits until the node's subscriptions to each of `subs` are in the graph."""
+    def wait_node(self, subs, timeout=30, count=1):
+        """Waits until `count` subscriptions of other sessions to each of `subs` are in the graph."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            keys = self.graph()
-            if all(any(f"/MS/" in k and k.split("/")[9] == t.replace("/", "%") for k in keys) for t in subs):
-                return keys
+            keys = [k.split("/") for k in self.graph()]
+            theirs = [k for k in keys if len(k) > 9 and k[5] == "MS" and k[2] != self.zid]
+            if all(sum(k[9] == t.replace("/", "%") for k in theirs) >= count for t in subs):
+                return ["/".join(k) for k in keys]
             time.sleep(0.1)
         sys.exit(f"timed out waiting for the node's subscriptions ({self.graph()})")
 
@@ -157,12 +159,15 @@ class Pub:
             self.pub.put(data)
 
 
-def open_io(p):
+def open_io(p, subscribers=1):
     info = p.publisher("/camera/camera_info", "sensor_msgs/msg/CameraInfo")
     det = p.publisher("/detections", "vision_msgs/msg/Detection2DArray")
     enc = p.subscribe("/kpe/encodings", "kpe_msgs/msg/RoiEncodingArray", T.RoiEncodingArray)
     diag = p.subscribe("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", T.DiagnosticArray)
-    keys = p.wait_node(["/camera/camera_info", "/detections"])
+    topics = ["/camera/camera_info", "/detections"]
+    keys = p.wait_node(topics, count=subscribers)
+    if subscribers > 1:  # a recorder too: it subscribes to the output as well
+        p.wait_node(["/kpe/encodings"])
     return info, det, enc, diag, keys
 
 
@@ -216,9 +221,9 @@ def diag_value(diag, key):
     return None
 
 
-def frames(endpoint, defs, n):
+def frames(endpoint, defs, n, subscribers=1):
     p = Peer(endpoint, defs)
-    info, det, enc, diag, keys = open_io(p)
+    info, det, enc, diag, keys = open_io(p, subscribers)
     print(f"graph: {check_graph(p, keys)} endpoints of /kpe_encoder with the peer's hashes", flush=True)
     req = T.ListParametersRequest(prefixes=[], depth=0)
     names = p.call("list_parameters", "rcl_interfaces/srv/ListParameters", req, T.ListParametersResponse, 1).result.names
@@ -322,8 +327,8 @@ if __name__ == "__main__":
     a = sys.argv[1:]
     if a[:1] == ["router"] and len(a) in (2, 3):
         router(*a[1:])
-    elif a[:1] == ["frames"] and len(a) == 4:
-        frames(a[1], a[2], int(a[3]))
+    elif a[:1] == ["frames"] and len(a) in (4, 5):
+        frames(a[1], a[2], int(a[3]), int(a[4]) if len(a) == 5 else 1)
     elif a[:1] == ["bad"] and len(a) == 3:
         bad(a[1], a[2])
     elif a[:1] == ["lifecycle"] and len(a) == 3:

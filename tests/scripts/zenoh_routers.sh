@@ -1,7 +1,8 @@
 #!/bin/bash
 # Two Zenoh routers linked to each other (A on 7447, the node's default; B on 7448, which
 # connects to A), kpe_node on A over rmw_zenoh's protocol, and the Zenoh peer on B.
-# Env: KPE, PY, DEFS, MODE (frames | bad | lifecycle | outage | replay). Run inside netns.sh.
+# Env: KPE, PY, DEFS, MODE (frames | record | bad | lifecycle | outage | replay). Run inside
+# netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
@@ -32,9 +33,14 @@ node_args=(run)
 [ "$MODE" = lifecycle ] && node_args+=(--lifecycle)
 "$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
 node=$!
+if [ "$MODE" = record ]; then
+  "$KPE" record --out "$log/rec.mcap" >"$log/rec.out" 2>"$log/rec.err" &
+  rec=$!
+fi
 peer_args=("$MODE" tcp/127.0.0.1:7448 "$DEFS")
 case "$MODE" in
   frames) peer_args+=(30) ;;
+  record) peer_args=(frames tcp/127.0.0.1:7448 "$DEFS" 30 2) ;;
   outage) peer_args+=("$log/marks") ;;
 esac
 timeout 120 "$PY" "$peers/zenoh_peer.py" "${peer_args[@]}" &
@@ -56,6 +62,14 @@ rc=$?
 kill -INT $node
 wait $node
 nrc=$?
+if [ "$MODE" = record ]; then
+  # The node's last encodings reach the recorder before it stops: its SIGINT comes after the
+  # node has exited (the node lingers 500 ms for delivery).
+  kill -INT $rec
+  wait $rec || nrc=$?
+  cat "$log/rec.err"
+  "$PY" "$peers/check_record.py" "$log/rec.mcap" || rc=1
+fi
 kill -KILL $ra $rb 2>/dev/null
 wait $ra $rb 2>/dev/null
 echo "peer=$rc node=$nrc"
