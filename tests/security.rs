@@ -149,14 +149,31 @@ fn permissive_without_a_keystore_runs_unsecured_and_says_so_once() {
 
 #[test]
 fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
+    secured_cyclone_run("pkcs8");
+}
+
+/// Identity keys as `openssl ec` writes them (SEC1 `EC PRIVATE KEY`), which Cyclone DDS and
+/// Fast DDS read: the same secured run (RustDDS patch 0011 reads keys through OpenSSL).
+#[test]
+fn sec1_identity_keys_are_read_as_openssl_reads_them() {
+    let all = secured_cyclone_run("sec1");
+    assert!(
+        all.contains("make_keystore: /kpe_encoder key in SEC1 (EC PRIVATE KEY)"),
+        "{all}"
+    );
+}
+
+/// Secured Cyclone 0.10 peers around a secured node, keys in `key_format`; returns the output.
+fn secured_cyclone_run(key_format: &str) -> String {
     let py10 = common::cyclone_010_python();
-    let dir = common::temp_dir("security_cyclone");
+    let dir = common::temp_dir(&format!("security_cyclone_{key_format}"));
     let cmd = format!("bash {}", script("secure_cyclone.sh").display());
     let (code, out, err) = in_netns(
         &cmd,
         &[
             ("PY10", py10.as_str()),
             ("DIR", dir.to_str().expect("utf8")),
+            ("KEY_FORMAT", key_format),
         ],
     );
     let all = format!("{out}{err}");
@@ -184,6 +201,7 @@ fn secured_node_serves_cyclone_0_10_and_refuses_outsiders() {
         all.contains("kpe_node: 20 frames in, 20 encoded, 20 published"),
         "{all}"
     );
+    all
 }
 
 #[test]

@@ -5,6 +5,8 @@
 # enclave per name given, each with its own key, certificate (CN = the enclave name) and
 # permissions to publish and subscribe every topic on domains 0-230.
 # usage: make_keystore.sh KEYSTORE ENCLAVE... (ENCLAVE like /kpe_encoder). Keys stay in KEYSTORE.
+# KEY_FORMAT=sec1 writes the enclaves' keys as `openssl ec` does (SEC1 "EC PRIVATE KEY")
+# instead of PKCS#8 ("PRIVATE KEY", what `openssl genpkey` and sros2 write).
 set -eu
 ks="$1"
 shift
@@ -63,6 +65,11 @@ for name in "$@"; do
   ln -sfn "$up/public/permissions_ca.cert.pem" "$dir/permissions_ca.cert.pem"
   ln -sfn "$up/enclaves/governance.p7s" "$dir/governance.p7s"
   quiet openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out "$dir/key.pem"
+  if [ "${KEY_FORMAT:-pkcs8}" = sec1 ]; then
+    quiet openssl ec -in "$dir/key.pem" -out "$dir/key.pem"
+    grep -q "BEGIN EC PRIVATE KEY" "$dir/key.pem" || { echo "make_keystore: no SEC1 key" >&2; exit 1; }
+    echo "make_keystore: $name key in SEC1 (EC PRIVATE KEY)" >&2
+  fi
   # The CN is the enclave name; its slashes are escaped for -subj.
   quiet openssl req -new -sha256 -key "$dir/key.pem" -subj "/CN=${name//\//\\/}" -out "$dir/req.csr"
   quiet openssl x509 -req -sha256 -days 3650 -in "$dir/req.csr" -CA "$ks/public/ca.cert.pem" \
