@@ -2,11 +2,12 @@
 //! f64 evaluation of SPEC §2-§3 written here (direct sin/cos/atan, no ladder, our own
 //! inverse by bisection), the exact undistortion round trip, bad calibrations, and no panics.
 
+use glam::DVec3;
 use kpe_node::encoding::{
     DenseEncoder, DenseLayout, DenseShape, EncodingKind, EncodingParams, SparsePoints,
     encode_sparse, encode_sparse_batch,
 };
-use kpe_node::geometry::{CalibrationError, CameraModel, LensMode, PixelBox};
+use kpe_node::geometry::{CalibrationError, CameraModel, LensMode, PixelBox, PointLanes, RayRows};
 use kpe_node::msgs::sensor_msgs::{CameraInfo, RegionOfInterest};
 use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
@@ -681,9 +682,96 @@ fn check_dense(
 /// The exact-inverse requirement: every in-domain pixel's ray re-distorts to the pixel and
 /// lies on the physical branch (inside the fold); every pixel flagged beyond the fold is,
 /// by the reference, and its ray is SPEC's fold edge in the pixel's direction.
-fn check_round_trip(cam: &Cam) -> Result<Tally, TestCaseError> {
+/// The three ways the pipeline undistorts: one pixel (`CameraModel::ray`), a row
+/// (`rays_row`, dense grids) and lanes of points (`undistort_points`, sparse boxes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RayPath {
+    Scalar,
+    Rows,
+    Lanes,
+}
+
+/// The round-trip grid of `check_round_trip`: 21 x 21 pixels over the image.
+fn round_trip_grid(w: u32, h: u32) -> Vec<(f64, f64)> {
+    (0..=20)
+        .flat_map(|i| {
+            (0..=20).map(move |j| {
+                (
+                    f64::from(w - 1) * j as f64 / 20.0,
+                    f64::from(h - 1) * i as f64 / 20.0,
+                )
+            })
+        })
+        .collect()
+}
+
+/// The ray (unit) and in-domain flag of every grid pixel, through `path`.
+fn grid_rays(model: &CameraModel, grid: &[(f64, f64)], path: RayPath) -> Vec<(DVec3, bool)> {
+    let unit = |x: f64, y: f64, z: f64, ok: bool| {
+        let d = DVec3::new(x, y, z);
+        (d / d.length(), ok)
+    };
+    match path {
+        RayPath::Scalar => grid
+            .iter()
+            .map(|&(u, v)| {
+                let r = model.ray(u, v);
+                (r.dir / r.dir.length(), r.in_domain)
+            })
+            .collect(),
+        RayPath::Rows => {
+            let mut rows = RayRows::default();
+            grid.chunks(21)
+                .flat_map(|row| {
+                    let us: Vec<f64> = row.iter().map(|p| p.0).collect();
+                    model.rays_row(&us, row[0].1, &mut rows);
+                    (0..us.len())
+                        .map(|j| unit(rows.x[j], rows.y[j], rows.z[j], rows.in_domain[j]))
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        }
+        RayPath::Lanes => {
+            let n = grid.len();
+            let (us, vs): (Vec<f64>, Vec<f64>) = grid.iter().copied().unzip();
+            let (mut xd, mut yd, mut x, mut y) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut z, mut ok) = (vec![1.0; n], vec![true; n]);
+            let lanes = PointLanes {
+                xd: &mut xd,
+                yd: &mut yd,
+                x: &mut x,
+                y: &mut y,
+                z: &mut z,
+                in_domain: &mut ok,
+            };
+            let _ = model.undistort_points(&us, &vs, lanes);
+            (0..n).map(|k| unit(x[k], y[k], z[k], ok[k])).collect()
+        }
+    }
+}
+
+fn check_round_trip(cam: &Cam, path: RayPath) -> Result<Tally, TestCaseError> {
     let model = CameraModel::new(&cam.info, LensMode::Auto, false)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let grid = round_trip_grid(model.width(), model.height());
+    let rays = grid_rays(&model, &grid, path);
+    if path != RayPath::Scalar {
+        // Each lane decides in-domain exactly as the scalar path does.
+        for (k, (scalar, lane)) in grid_rays(&model, &grid, RayPath::Scalar)
+            .iter()
+            .zip(&rays)
+            .enumerate()
+        {
+            prop_assert_eq!(
+                scalar.1,
+                lane.1,
+                "{:?}: pixel {:?} in-domain differs from the scalar path",
+                path,
+                grid[k]
+            );
+        }
+    }
     let r = Reference::new(&cam.info);
     let fisheye = r.model == "equidistant";
     let (r_fold, t_fold) = if fisheye {
@@ -691,23 +779,16 @@ fn check_round_trip(cam: &Cam) -> Result<Tally, TestCaseError> {
     } else {
         (r.r_fold(), std::f64::consts::PI)
     };
-    let (w, h) = (model.width(), model.height());
     let mut tally = Tally::default();
-    for i in 0..=20 {
-        for j in 0..=20 {
-            let (u, v) = (
-                f64::from(w - 1) * j as f64 / 20.0,
-                f64::from(h - 1) * i as f64 / 20.0,
-            );
+    {
+        for (&(u, v), &(d, in_domain)) in grid.iter().zip(&rays) {
             tally.drawn += 1;
-            let ray = model.ray(u, v);
-            let d = ray.dir / ray.dir.length();
             let want = r.ray(u, v);
             if let RefRay::Unsure = want {
                 continue;
             }
             tally.checked += 1;
-            if !ray.in_domain {
+            if !in_domain {
                 let RefRay::BeyondFold(e) = want else {
                     return Err(TestCaseError::fail(format!(
                         "({u}, {v}) flagged beyond the fold but invertible"
@@ -911,11 +992,16 @@ fn undistortion_round_trips_on_the_physical_branch() {
         ("rational", rational_cam().boxed()),
         ("fisheye", fisheye_cam().boxed()),
     ] {
-        let t = counted(&format!("{name} round trip"), 48, cam, |c| {
-            check_round_trip(&c)
-        });
-        assert_share(name, t);
-        beyond += t.beyond_fold;
+        for path in [RayPath::Scalar, RayPath::Rows, RayPath::Lanes] {
+            let t = counted(
+                &format!("{name} round trip, {path:?}"),
+                48,
+                cam.clone(),
+                |c| check_round_trip(&c, path),
+            );
+            assert_share(name, t);
+            beyond += t.beyond_fold;
+        }
     }
     assert!(beyond > 0, "no pixel beyond a fold was drawn");
 }
