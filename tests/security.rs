@@ -195,6 +195,26 @@ fn secured_cyclone_run(key_format: &str) -> String {
     );
     // Unsecured, and certified by another CA: nothing reaches them, and the node encoded
     // none of their 20 detections.
+    // Encryption observed: the marker in every secured detection is in no datagram of the
+    // secured run, while the unsecured publisher's datagrams carry it in plain text.
+    let secured = common::number_after(&all, "secured sniff: ");
+    assert!(secured >= 100, "{all}");
+    assert!(
+        all.contains(&format!(
+            "secured sniff: {secured} RTPS datagrams, 0 with the marker"
+        )),
+        "{all}"
+    );
+    let plain = all
+        .split("unsecured sniff: ")
+        .nth(1)
+        .and_then(|r| r.split("datagrams, ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse::<u64>().ok());
+    assert!(
+        plain.is_some_and(|n| n > 0),
+        "the sniffer saw no plain-text marker: {all}"
+    );
     assert!(all.contains("unsecured: received 0 encodings"), "{all}");
     assert!(all.contains("rogue: received 0 encodings"), "{all}");
     assert!(

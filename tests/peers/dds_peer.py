@@ -60,17 +60,22 @@ def camera_info(stamp):
     )
 
 
+# KPE_MARKER: a frame id the detections carry instead of "cam0", for the sniffer to look for
+# in a secured run's datagrams (tests/scripts/secure_cyclone.sh).
+FRAME_ID = os.environ.get("KPE_MARKER", "cam0")
+
+
 def detections(stamp, i, n=20):
     dets = []
     for b in range(n):
         k = i * 7 + b * 13
-        det = T.Detection2D(header=T.Header(stamp=stamp, frame_id="cam0"), id=f"d{b}")
+        det = T.Detection2D(header=T.Header(stamp=stamp, frame_id=FRAME_ID), id=f"d{b}")
         det.bbox.center.position.x = 40.0 + (k * 37.0) % 1160.0
         det.bbox.center.position.y = 30.0 + (k * 23.0) % 320.0
         det.bbox.size_x = 10.0 + (k * 3.0) % 60.0
         det.bbox.size_y = 8.0 + (k * 5.0) % 50.0
         dets.append(det)
-    return T.Detection2DArray(header=T.Header(stamp=stamp, frame_id="cam0"), detections=dets)
+    return T.Detection2DArray(header=T.Header(stamp=stamp, frame_id=FRAME_ID), detections=dets)
 
 
 def stamp_of(i):

@@ -3,8 +3,11 @@ one line per UDP datagram received on loopback, with its ports, vendor, particip
 submessages, and the sequence numbers of DATA, HEARTBEAT and ACKNACK. Needs root (an
 AF_PACKET socket): use it only inside tests/scripts/netns.sh.
 
-usage: rtps_sniff.py OUT SECONDS      (tests/scripts/node_fastdds.sh runs it with SNIFF=1)
+usage: rtps_sniff.py OUT SECONDS [MARKER]   (tests/scripts/node_fastdds.sh runs it with SNIFF=1)
+       With MARKER, until SECONDS pass or SIGTERM: counts the RTPS datagrams and those whose
+       bytes hold MARKER, and prints "sniff: N RTPS datagrams, M with the marker".
 """
+import signal
 import socket
 import struct
 import sys
@@ -56,13 +59,16 @@ def rtps_of(frame):
     return (sport, dport, rtps) if rtps[:4] == b"RTPS" else None
 
 
-def main(path, secs):
+def main(path, secs, marker=None):
     s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.ntohs(0x0003))
     s.bind(("lo", 0))
     s.settimeout(0.5)
     end = time.time() + secs
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    seen = marked = 0
     with open(path, "w") as out:
-        while time.time() < end:
+        while time.time() < end and not stop:
             try:
                 frame, addr = s.recvfrom(65535)
             except socket.timeout:
@@ -70,10 +76,16 @@ def main(path, secs):
             got = None if addr[2] == socket.PACKET_OUTGOING else rtps_of(frame)
             if got:
                 sport, dport, rtps = got
+                seen += 1
+                marked += marker is not None and marker in rtps
                 out.write(f"{time.time():.3f} {sport}->{dport} v{rtps[6:8].hex()} {rtps[8:20].hex()} "
                           f"{' '.join(submessages(rtps))}\n")
                 out.flush()
 
 
+    if marker is not None:
+        print(f"sniff: {seen} RTPS datagrams, {marked} with the marker", flush=True)
+
+
 if __name__ == "__main__":
-    main(sys.argv[1], float(sys.argv[2]))
+    main(sys.argv[1], float(sys.argv[2]), sys.argv[3].encode() if len(sys.argv) > 3 else None)

@@ -5,7 +5,9 @@
 # 20 frames to the node; a Cyclone listener receives the encodings, each checked in f64; a
 # secured kpe_node record keeps everything. Then, on the same domain, an unsecured Cyclone
 # participant and one whose certificate comes from another CA: the node encodes none of
-# their detections and they receive nothing. Env: KPE, PY10, DIR. Run inside netns.sh.
+# their detections and they receive nothing. A sniffer on loopback looks for a marker the
+# secured publisher puts in every detection (and the unsecured one, as a control). Env: KPE,
+# PY10, PY (for the sniffer), DIR. Run inside netns.sh.
 set -u
 here="$(dirname "$0")"
 peers="$here/../peers"
@@ -23,10 +25,15 @@ listen=$!
 for _ in $(seq 1 900); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
 # The publisher starts once the node, the recorder and the listener have matched its writers
 # (with security, that is after each handshake; it once took longer than 5 s under load).
-KPE_PEER_READERS=3 CYCLONEDDS_URI="$(cyclone010_uri "$DIR/ks" peer_pub)" timeout 90 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
+marker="kpe-plaintext-marker-$$"
+"$PY" "$peers/rtps_sniff.py" "$DIR/sniff.txt" 120 "$marker" >"$DIR/sniff.out" &
+sniff=$!
+KPE_MARKER="$marker" KPE_PEER_READERS=3 CYCLONEDDS_URI="$(cyclone010_uri "$DIR/ks" peer_pub)" timeout 90 "$PY10" "$peers/dds_peer.py" publish 20 4 >"$DIR/pub.out" 2>&1
 prc=$?
 wait $listen
 lrc=$?
+kill -TERM $sniff; wait $sniff
+echo "secured $(cat "$DIR/sniff.out")"
 echo "secured: publisher=$prc listener=$lrc"
 cat "$DIR/pub.out" "$DIR/listen.out"
 # Outsiders: detections from frame 100 on, so any encoding of theirs would be seen.
@@ -36,8 +43,12 @@ for who in unsecured rogue; do
   l=$!
   sleep 1
   if [ $who = rogue ]; then u="$(cyclone010_uri "$DIR/rogue" peer_pub)"; fi
-  CYCLONEDDS_URI="$u" timeout 30 "$PY10" "$peers/dds_peer.py" publish 10 4 --from 100 >"$DIR/$who.pub" 2>&1
+  "$PY" "$peers/rtps_sniff.py" "$DIR/sniff.$who.txt" 60 "$marker" >"$DIR/sniff.$who.out" &
+  sniff=$!
+  KPE_MARKER="$marker" CYCLONEDDS_URI="$u" timeout 30 "$PY10" "$peers/dds_peer.py" publish 10 4 --from 100 >"$DIR/$who.pub" 2>&1
   wait $l
+  kill -TERM $sniff; wait $sniff
+  echo "$who $(cat "$DIR/sniff.$who.out")"
   echo "$who: $(tail -1 "$DIR/$who.listen")"
 done
 sleep 1
