@@ -193,8 +193,6 @@ fn secured_cyclone_run(key_format: &str) -> String {
         ),
         "{all}"
     );
-    // Unsecured, and certified by another CA: nothing reaches them, and the node encoded
-    // none of their 20 detections.
     // Encryption observed: the marker in every secured detection is in no datagram of the
     // secured run, while the unsecured publisher's datagrams carry it in plain text.
     let secured = common::number_after(&all, "secured sniff: ");
@@ -215,6 +213,11 @@ fn secured_cyclone_run(key_format: &str) -> String {
         plain.is_some_and(|n| n > 0),
         "the sniffer saw no plain-text marker: {all}"
     );
+    for l in all.lines().filter(|l| l.contains("sniff: ")) {
+        println!("{l}");
+    }
+    // Unsecured, and certified by another CA: nothing reaches them, and the node encoded
+    // none of their 20 detections.
     assert!(all.contains("unsecured: received 0 encodings"), "{all}");
     assert!(all.contains("rogue: received 0 encodings"), "{all}");
     assert!(
