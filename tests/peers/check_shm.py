@@ -18,8 +18,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "examples" / "pytho
 import iceoryx2 as iox2  # noqa: E402
 from kpe_consumer import frame_arrays, open_subscriber  # noqa: E402
 from ros_defs import Camera, box_of, sinusoids  # noqa: E402
+import ctypes  # noqa: E402
+
+import shm_spec_parser  # noqa: E402
 
 TOL = 2e-6
+
+
+def same_as_spec_reader(sample, h, a):
+    """The example consumer's reading of a frame equals the SPEC-only reader's (raw bytes)."""
+    header = ctypes.string_at(ctypes.addressof(h), shm_spec_parser.HEADER.size)
+    spec = shm_spec_parser.parse(header, bytes(sample.payload().as_memory_view().cast("B")))
+    for name in shm_spec_parser.NAMES:
+        assert spec[name] == getattr(h, name), ("header", name, spec[name], getattr(h, name))
+    rois = [tuple(r) for r in a["rois"].tolist()]
+    assert rois == spec["rois"], "rois"
+    for block in ("angles", "sparse", "dense"):
+        assert a[block].ravel().tolist() == spec[block], block
 
 
 def main():
@@ -47,6 +62,7 @@ def main():
             node.wait(iox2.Duration.from_millis(2))
             continue
         h, a = frame_arrays(sample)
+        same_as_spec_reader(sample, h, a)
         key = (h.stamp_sec, h.stamp_nanosec)
         assert h.sequence == frames, ("sequence", h.sequence, frames)
         assert key not in seen, "frame twice"
