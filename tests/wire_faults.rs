@@ -42,6 +42,16 @@ fn link_down(name: &str, env: &[(&str, &str)], resumed_within_s: f64) -> (String
     let (ok, out) = in_netns("link_down.sh", &env);
     assert!(ok, "{out}");
     let o = common::outage_arrivals(&out);
+    assert!(
+        out.contains("outside the outage: every one arrived"),
+        "{out}"
+    );
+    for l in out
+        .lines()
+        .filter(|l| l.starts_with("outage ") || l.starts_with("sent "))
+    {
+        println!("{l}");
+    }
     assert!(o.during <= 2, "{out}");
     assert!(o.before >= 20 && o.after >= 20, "{out}");
     let first = o
@@ -57,7 +67,11 @@ fn link_down(name: &str, env: &[(&str, &str)], resumed_within_s: f64) -> (String
 #[test]
 fn a_link_down_for_5_s_resumes_within_2_s_and_counts_the_loss() {
     // 150 frames at 10 Hz with best-effort inputs: about 50 fall into the outage.
-    let (out, o) = link_down("link_down", &[], 2.0);
+    let (out, o) = link_down("link_down", &[], 0.5);
+    assert!(
+        out.contains("the first sent after recovery arrived: yes"),
+        "{out}"
+    );
     // The node kept running and counted what the outage took, in diagnostics too.
     let lost = common::number_after(&out, "input messages lost in transit ");
     let frames_in = common::number_after(&out, "kpe_node: ");

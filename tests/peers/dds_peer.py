@@ -341,6 +341,8 @@ def publish(n, rate, first=0):
     # KPE_PEER_ORDER=detections-first: each frame's detections, then 50 ms later its camera
     # info (as two DDS topics may arrive in either order).
     info_last = os.environ.get("KPE_PEER_ORDER") == "detections-first"
+    # KPE_SENT_LOG: a file where each frame's index and monotonic send time go (link_down.sh).
+    sent_log = open(os.environ["KPE_SENT_LOG"], "w") if os.environ.get("KPE_SENT_LOG") else None
     for i in range(first, first + n):
         s = stamp_of(i)
         if info_last:
@@ -350,6 +352,9 @@ def publish(n, rate, first=0):
         else:
             p.info_w.write(camera_info(s))
             p.det_w.write(detections(s, i))
+        if sent_log:
+            sent_log.write(f"{i} {time.monotonic()}\n")
+            sent_log.flush()
         time.sleep(1.0 / rate)
     # A reliable writer that leaves takes its unacknowledged samples with it: on a lossy
     # link repairs take seconds, so with KPE_PEER_ACK_WAIT=1 (tests/scripts/lossy_link.sh)
@@ -644,6 +649,26 @@ def arrivals(secs, outage_file):
     during = sum(1 for _, t, _ in got if down <= t < up)
     after = [t for _, t, _ in got if t >= up]
     first = f"{after[0] - up:.2f}" if after else "never"
+    if os.environ.get("KPE_SENT_LOG"):
+        # Every frame sent outside the outage arrived: before it (more than 50 ms before the
+        # filter went up, so it was past the node's input by then) and after it.
+        with open(os.environ["KPE_SENT_LOG"]) as f:
+            sent = [(int(i), float(t)) for i, t in (line.split() for line in f)]
+        # After it: from the first frame that arrived after recovery on (after an outage past
+        # the peers' lease that waits for rediscovery); whether that was the first one sent
+        # after recovery is said too.
+        sent_after = [i for i, t in sent if t >= up]
+        got_after = [i for i, t, _ in got if t >= up and i in set(sent_after)]
+        resumed_at = got_after[0] if got_after else None
+        outside = [i for i, t in sent if t < down - 0.05] + [i for i in sent_after if resumed_at is not None and i >= resumed_at]
+        missing = sorted(set(outside) - set(idx))
+        assert not missing, f"frames sent outside the outage never arrived: {missing}"
+        first_sent = "no"
+        if sent_after and resumed_at == sent_after[0]:
+            arrived = next(t for i, t, _ in got if i == resumed_at)
+            first_sent = f"yes, {arrived - dict(sent)[resumed_at]:.3f} s after it was sent"
+        print(f"sent {len(sent)} frames, {len(outside)} outside the outage: every one arrived; "
+              f"the first sent after recovery arrived: {first_sent}", flush=True)
     print(f"outage {up - down:.1f} s: {before} frames before, {during} during, {len(after)} after; "
           f"first after recovery in {first} s; {checked} ROIs checked against f64; "
           f"diagnostics: input messages lost in transit {lost}", flush=True)

@@ -1,8 +1,9 @@
 #!/bin/bash
 # A link that goes down mid-stream for OUTAGE s (default 5): nftables drops all UDP on
 # loopback, then nothing. A Cyclone publisher sends FRAMES frames (default 150) at 10 Hz from
-# before the outage to after it; the listener (dds_peer.py arrivals: each encoding checked in
-# f64, none twice, in order) times every encoding against the outage.
+# before the outage to after it and logs when it sent each; the listener (dds_peer.py
+# arrivals: each encoding checked in f64, none twice, in order) times every encoding against
+# the outage and checks that every frame sent outside it arrived.
 # - Plain: the node keeps its default best-effort inputs (sensor_data, as camera drivers
 #   publish), so what was sent during the outage is lost, and counted. An outage longer than
 #   the Cyclone peers' 10 s lease makes the node lose both participants, so frames resume
@@ -43,6 +44,7 @@ nft add chain inet kpe_down in '{ type filter hook input priority 0; }' || exit 
 node=$!
 # Secured peers spend a few seconds on the handshakes before the first frame.
 listen_s=$((frames / 10 + 13 + 7 * secure))
+export KPE_SENT_LOG="$log/sent"
 peer peer_listen timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
