@@ -101,22 +101,35 @@ fn a_slow_subscriber_never_holds_up_the_node_and_its_loss_is_counted() {
     assert!(ok, "{out}");
     // The fast listener got every frame, once, in order, as fast as they were sent.
     assert!(out.contains("arrived 150 encodings, 150 distinct"), "{out}");
-    let spread = out
-        .split("distinct, over ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or_else(|| panic!("no spread in {out}"));
-    assert!(spread < 10.0, "150 frames at 30 Hz took {spread} s\n{out}");
     assert!(
         out.contains("kpe_node: 150 frames in, 150 encoded, 150 published, 0 refused by DDS"),
         "{out}"
     );
+    // On time: every frame reached the fast listener within 0.5 s of its sending.
+    let max_latency = out
+        .split("latency per frame: max ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|t| t.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no per-frame latency\n{out}"));
+    assert!(max_latency < 0.5, "{out}");
+    assert!(out.contains("s over 150 frames"), "{out}");
     // The slow one read a few; what it never got was replaced in the writer, and counted.
+    // Its own count and the node's agree: every frame it missed was replaced, except at
+    // most the writer's last `qos.output_depth` (30), still held for it when it stopped.
     let read = common::number_after(&out, "slow subscriber read ");
+    let missed = common::number_after(&out, "by its own count it missed ");
     let replaced = common::number_after(&out, "lost in transit, ");
     assert!(read < 50, "{out}");
-    assert!(replaced >= 150 - 30 - read, "{out}");
+    assert_eq!(read + missed, 150, "{out}");
+    assert!(replaced <= missed && missed <= replaced + 30, "{out}");
+    println!("{}: node replaced {replaced}", common::peer_line(&out));
+    for l in out
+        .lines()
+        .filter(|l| l.starts_with("latency") || l.starts_with("slow"))
+    {
+        println!("{l}");
+    }
 }
 
 #[test]

@@ -558,11 +558,12 @@ def listen(n_enc, n_det, timeout, frames=None):
     print("listening", flush=True)  # the scripts start the publishers after this line
     enc, det, info = [], [], []
     end = time.monotonic() + timeout
-    first_last = []
+    first_last, arrived = [], {}
     while (len(enc) < n_enc or len(det) < n_det) and time.monotonic() < end:
         new = valid(enc_r.take(N=100))
         if new:
             first_last = [first_last[0] if first_last else time.monotonic(), time.monotonic()]
+            arrived.update({index_of(m.header.stamp): time.monotonic() for m in new})
         enc += new
         det += valid(det_r.take(N=100))
         info += valid(info_r.take(N=100))
@@ -576,6 +577,15 @@ def listen(n_enc, n_det, timeout, frames=None):
     stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in enc]
     spread = f"{first_last[1] - first_last[0]:.2f}" if first_last else "n/a"
     print(f"arrived {len(enc)} encodings, {len(set(stamps))} distinct, over {spread} s", flush=True)
+    if os.environ.get("KPE_SENT_LOG"):
+        # Each frame's latency, from the publisher's send (same host, same monotonic clock)
+        # to its encoding's arrival here.
+        with open(os.environ["KPE_SENT_LOG"]) as f:
+            sent = {int(i): float(t) for i, t in (line.split() for line in f)}
+        lat = sorted(arrived[i] - sent[i] for i in arrived if i in sent)
+        if lat:
+            p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
+            print(f"latency per frame: max {lat[-1]:.3f} s, p99 {p99:.3f} s over {len(lat)} frames", flush=True)
     assert len(set(stamps)) == len(enc), "an encoding twice"
     assert all(len(m.rois) > 0 and m.num_frequencies == 4 for m in enc)
     checked = 0
@@ -683,11 +693,16 @@ def slow(secs):
               Policy.DataRepresentation(use_cdrv0_representation=True))
     r = DataReader(p.dp, Topic(p.dp, "rt/kpe/encodings", T.RoiEncodingArray), qos=qos)
     print("listening", flush=True)
-    n, end = 0, time.monotonic() + secs
+    n, end, read = 0, time.monotonic() + secs, set()
     while time.monotonic() < end:
-        n += len(valid(r.take(N=1)))
+        got = valid(r.take(N=1))
+        n += len(got)
+        read.update(index_of(m.header.stamp) for m in got)
         time.sleep(1.0)
-    print(f"slow subscriber read {n} encodings", flush=True)
+    # What it missed, by its own count: the frames of the publisher's log it never read.
+    sent = os.environ.get("KPE_SENT_LOG")
+    total = sum(1 for _ in open(sent)) if sent else 0
+    print(f"slow subscriber read {n} encodings; by its own count it missed {total - len(read)} of {total}", flush=True)
     os._exit(0)  # Cyclone's participant teardown can hang on a reader left full
 
 

@@ -12,6 +12,9 @@ log=$(mktemp -d)
 # shellcheck disable=SC2086
 "$KPE" run --ros-args -p qos.input:=reliable ${NODE_ARGS:-} >"$log/node.out" 2>"$log/node.err" &
 node=$!
+# The publisher logs when it sent each frame; the listener times each against it, and the
+# slow one counts what it never read.
+export KPE_SENT_LOG="$log/sent"
 timeout 60 "$PY" "$peers/dds_peer.py" slow 20 >"$log/slow.out" 2>&1 &
 slow=$!
 timeout 60 "$PY" "$peers/dds_peer.py" listen ${LISTEN:-150 150 40 --frames 150} >"$log/listen.out" 2>&1 &
