@@ -43,13 +43,37 @@ fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
     assert_eq!(code, 0, "{all}");
     // The forged writers were sent ...
     assert!(all.contains("sent 32000 datagrams"), "{all}");
-    // ... and the node's peak RSS stayed within 64 MiB of its idle RSS ...
+    for l in all
+        .lines()
+        .filter(|l| l.starts_with("rss ") || l.starts_with("flood ") || l.starts_with("kpe_node: "))
+    {
+        println!("{l}");
+    }
+    // ... while frames flowed (from the publisher's 10th frame, ending before its 60th) ...
+    let from = common::number_after(&all, "flood from frame ");
+    let to = common::number_after(&all, " to frame ");
+    assert!(from >= 10 && to < 60, "{all}");
+    // ... the node refused them, by its own count ...
+    let refused = common::number_after(&all, "frames replaced unacknowledged; ");
+    assert!(refused >= 1500, "{all}");
+    // ... and its peak resident size stayed within 16 MiB of idle, its peak virtual size
+    // (what it reserved, touched or not) within 8 MiB: fragment buffers hold what arrived,
+    // not what the first fragment declared (RustDDS patch 0012; before it, +1 GiB) ...
     let idle = common::number_after(&all, "rss idle ");
-    let peak = common::number_after(&all, "peak ");
+    let peak = common::number_after(&all, "KiB peak ");
     assert!(
-        peak < idle + 64 * 1024,
+        peak < idle + 16 * 1024,
         "idle {idle} KiB, peak {peak} KiB: {all}"
     );
+    let idle_size = common::number_after(&all, "size idle ");
+    let peak_size = all
+        .split("size idle ")
+        .nth(1)
+        .and_then(|r| r.split("KiB peak ").nth(1))
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse::<u64>().ok())
+        .unwrap_or_else(|| panic!("{all}"));
+    assert!(peak_size < idle_size + 8 * 1024, "{all}");
     // ... while every frame of the well-behaved peer was encoded and received.
     assert!(
         all.contains("kpe_node: 60 frames in, 60 encoded, 60 published"),

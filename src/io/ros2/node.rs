@@ -706,13 +706,15 @@ async fn shut_down(graph: &RosGraph, state: &mut NodeState) -> Result<(), NodeEr
     let (published, refused, replaced) = (ros2("published"), ros2("refused"), ros2("replaced"));
     eprintln!(
         "kpe_node: {} frames in, {} encoded, {} published, {} refused by DDS; \
-         {} input messages lost in transit, {} frames replaced unacknowledged",
+         {} input messages lost in transit, {} frames replaced unacknowledged; \
+         {} fragmented samples refused",
         c.frames_in,
         c.frames_out,
         published,
         refused,
         state.lost_in_transit(),
         replaced,
+        patched_dds::refused_fragmented_samples(),
     );
     Ok(())
 }
