@@ -1,27 +1,37 @@
 //! Steady-state frame processing allocates nothing: once warm, `Pipeline::next_frame` and
-//! `EncodedFrame::write_cdr` run without a single heap allocation (inputs are decoded first).
+//! `EncodedFrame::write_cdr` run without a single heap allocation (inputs are decoded first),
+//! on every path a frame takes: sparse, dense (split over two cores for big frames), crops from
+//! raw and JPEG images, tensors, and the Foxglove annotations. Allocations are counted in
+//! the whole process, the helper thread of big frames included; the paths run one after
+//! another in one test, so nothing else in the process allocates meanwhile.
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use kpe_node::config::Parameters;
 use kpe_node::pipeline::Pipeline;
 
-/// Counts allocations of the current thread while armed (other threads of the test harness
-/// may allocate meanwhile).
+/// Counts allocations of every thread while armed.
 struct Counting;
 
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
 fn note() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+    if ARMED.load(Ordering::Relaxed) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
     }
+}
+
+/// Runs `f` armed and returns the allocations made meanwhile in the whole process.
+fn armed<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    ARMED.store(true, Ordering::SeqCst);
+    let out = f();
+    ARMED.store(false, Ordering::SeqCst);
+    (out, ALLOCS.load(Ordering::SeqCst) - before)
 }
 
 unsafe impl GlobalAlloc for Counting {
@@ -42,9 +52,9 @@ unsafe impl GlobalAlloc for Counting {
 static ALLOC: Counting = Counting;
 
 #[test]
-fn warm_pipeline_allocates_nothing_per_frame() {
-    // The last case's dense output (3 ROIs of 64 x 64 x 16 floats, 768 KiB) is split over
-    // two cores: the hand-over to the helper must not allocate either.
+fn warm_frames_allocate_nothing_on_any_path() {
+    // The last dense case's output (3 ROIs of 64 x 64 x 16 floats, 768 KiB) is split over
+    // two cores: the hand-over to the helper, and the helper, must not allocate either.
     for (mode, grid) in [
         ("sparse", None),
         ("dense", None),
@@ -57,84 +67,96 @@ fn warm_pipeline_allocates_nothing_per_frame() {
             p.set_from_str("dense.height", g).expect("height");
             p.set_from_str("dense.width", g).expect("width");
         }
-        let mut pipe = Pipeline::new(&p.pipeline_config());
-        let mut info = common::camera_info();
-        info.roi = Default::default();
-        let mut buf = Vec::new();
-        for i in 0..20 {
-            let mut det = common::detections();
-            det.header.stamp.sec += i;
-            let mut inf = info.clone();
-            inf.header.stamp = det.header.stamp;
-            pipe.push_camera_info(inf);
-            pipe.push_detections(det, i as u64);
-            // Frames after the first two run armed: no allocation may happen inside.
-            ARMED.with(|a| a.set(i >= 2));
-            let frame = pipe.next_frame().expect("frame");
-            frame.write_cdr(&mut buf);
-            ARMED.with(|a| a.set(false));
-            assert!(buf.len() > 100);
-        }
-        assert_eq!(
-            ALLOCS.with(Cell::get),
-            0,
-            "mode {mode}: allocations in warm frames"
-        );
-        assert_eq!(pipe.counters().frames_out, 20);
+        warm_frames(&format!("mode {mode}, grid {grid:?}"), &p, Image::None);
     }
-}
-
-/// A 1242 x 375 rgb8 picture of the test camera's size, as JPEG or PNG.
-fn compressed_picture(codec: kpe_node::pipeline::compressed::Codec) -> (String, Vec<u8>) {
-    let info = common::camera_info();
-    let (w, h) = (info.width as usize, info.height as usize);
-    let data = (0..w * h * 3).map(|i| ((i * 7) % 251) as u8).collect();
-    let image = kpe_node::msgs::sensor_msgs::Image {
-        height: h as u32,
-        width: w as u32,
-        encoding: "rgb8".into(),
-        step: (w * 3) as u32,
-        data,
-        ..Default::default()
-    };
-    let c = kpe_node::synth_compress::compress(&image, codec).expect("compress");
-    (c.format, c.data)
-}
-
-#[test]
-fn warm_jpeg_frames_decode_without_allocating() {
-    use kpe_node::msgs::sensor_msgs::CompressedImage;
-    use kpe_node::pipeline::compressed::Codec;
+    for format in ["image", "tensor"] {
+        let mut p = Parameters::default();
+        p.set_from_str("crops.enabled", "true").expect("crops");
+        p.set_from_str("crops.format", format).expect("format");
+        warm_frames(&format!("crops from raw images, {format}"), &p, Image::Raw);
+    }
     let mut p = Parameters::default();
     p.set_from_str("crops.enabled", "true").expect("crops");
     p.set_from_str("image_transport", "compressed")
         .expect("transport");
+    warm_frames("crops from JPEG images", &p, Image::Jpeg);
+}
+
+/// Which image each frame carries.
+#[derive(Clone, Copy, PartialEq)]
+enum Image {
+    None,
+    Raw,
+    Jpeg,
+}
+
+/// Twelve frames through a pipeline of `p`; from the third on, `next_frame`, `write_cdr` and
+/// the annotations run armed and may not allocate.
+fn warm_frames(what: &str, p: &Parameters, image: Image) {
+    use kpe_node::msgs::foxglove_msgs::ImageAnnotations;
+    use kpe_node::msgs::sensor_msgs::CompressedImage;
+    use kpe_node::pipeline::compressed::Codec;
     let mut pipe = Pipeline::new(&p.pipeline_config());
     let (format, jpeg) = compressed_picture(Codec::Jpeg);
     let mut info = common::camera_info();
     info.roi = Default::default();
-    let mut buf = Vec::new();
+    let (mut buf, mut notes) = (Vec::new(), ImageAnnotations::default());
+    let mut total = 0;
     for i in 0..12 {
         let mut det = common::detections();
         det.header.stamp.sec += i;
         let mut inf = info.clone();
         inf.header.stamp = det.header.stamp;
         let header = inf.header.clone();
-        let image = CompressedImage {
-            header,
-            format: format.clone(),
-            data: jpeg.clone(),
-        };
         pipe.push_camera_info(inf);
-        pipe.push_compressed_image(image);
+        match image {
+            Image::None => {}
+            Image::Raw => {
+                let mut img = raw_picture();
+                img.header = header;
+                pipe.push_image(img);
+            }
+            Image::Jpeg => pipe.push_compressed_image(CompressedImage {
+                header,
+                format: format.clone(),
+                data: jpeg.clone(),
+            }),
+        }
         pipe.push_detections(det, i as u64);
-        // The image is decoded inside `next_frame`: warm frames may not allocate there.
-        ARMED.with(|a| a.set(i >= 2));
-        let frame = pipe.next_frame().expect("frame");
-        assert!(frame.crop_format.is_some(), "frame {i} has crops");
-        frame.write_cdr(&mut buf);
-        ARMED.with(|a| a.set(false));
+        // Any image is decoded inside `next_frame`.
+        let (crops, n) = armed(|| {
+            let frame = pipe.next_frame().expect("frame");
+            frame.write_cdr(&mut buf);
+            kpe_node::pipeline::annotations_into(frame, &frame.blocks(), &mut notes);
+            frame.crop_format.is_some()
+        });
+        assert_eq!(crops, image != Image::None, "{what}: frame {i} crops");
+        if i >= 2 {
+            total += n;
+        }
     }
-    assert_eq!(ALLOCS.with(Cell::get), 0, "allocations in warm JPEG frames");
-    assert_eq!(pipe.counters().images_undecodable, 0);
+    assert_eq!(total, 0, "{what}: allocations in warm frames");
+    assert_eq!(pipe.counters().frames_out, 12, "{what}");
+    assert_eq!(pipe.counters().images_undecodable, 0, "{what}");
+    assert!(buf.len() > 100 && !notes.points.is_empty(), "{what}");
+}
+
+/// A 1242 x 375 rgb8 picture of the test camera's size.
+fn raw_picture() -> kpe_node::msgs::sensor_msgs::Image {
+    let info = common::camera_info();
+    let (w, h) = (info.width as usize, info.height as usize);
+    kpe_node::msgs::sensor_msgs::Image {
+        height: h as u32,
+        width: w as u32,
+        encoding: "rgb8".into(),
+        step: (w * 3) as u32,
+        data: (0..w * h * 3).map(|i| ((i * 7) % 251) as u8).collect(),
+        ..Default::default()
+    }
+}
+
+/// A 1242 x 375 rgb8 picture of the test camera's size, as JPEG or PNG.
+fn compressed_picture(codec: kpe_node::pipeline::compressed::Codec) -> (String, Vec<u8>) {
+    let c = kpe_node::synth_compress::compress(&raw_picture(), codec).expect("compress");
+    (c.format, c.data)
 }
