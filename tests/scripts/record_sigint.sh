@@ -14,10 +14,14 @@ node=$!
 timeout 120 "$PY" "$peers/dds_peer.py" listen 150 150 15 --frames -1 >"$log/listen.out" &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
-sleep 1
-timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
+# The publisher waits for its readers (node, recorder, listener) before its first frame, and
+# logs each frame it sends; the node gets SIGINT once 75 of the 150 are out.
+export KPE_SENT_LOG="$log/sent"
+KPE_PEER_READERS=3 timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
 peer=$!
-sleep 2.5
+sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
+for _ in $(seq 1 1200); do [ "$(sent)" -ge 75 ] && break; sleep 0.05; done
+echo "SIGINT to the node after $(sent) frames sent"
 kill -INT $node
 wait $node
 nrc=$?
@@ -25,7 +29,8 @@ wait $peer
 prc=$?
 wait $listen
 lrc=$?
-sleep 1
+# The listener has waited out its 15 s on the same topics: the recorder, subscribed like it,
+# has had what there was to get.
 kill -INT $rec
 wait $rec
 rrc=$?
