@@ -6,10 +6,15 @@ peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
 "$KPE" record --out "$OUT" --ros-args -p qos.input:=reliable >"$log/rec.out" 2>"$log/rec.err" &
 rec=$!
-sleep 1
+# The publisher starts once the recorder's readers have matched, and logs each frame; the
+# recorder is killed once 200 of the 400 are out and its file has grown past its first chunk.
+export KPE_SENT_LOG="$log/sent"
 timeout 60 "$PY" "$peers/dds_peer.py" publish 400 100 >"$log/peer.out" &
 peer=$!
-sleep 3
+sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
+size() { stat -c %s "$OUT" 2>/dev/null || echo 0; }
+for _ in $(seq 1 1200); do [ "$(sent)" -ge 200 ] && [ "$(size)" -gt 65536 ] && break; sleep 0.05; done
+echo "SIGKILL to the recorder after $(sent) frames sent, its file at $(size) bytes"
 kill -KILL $rec
 wait $rec
 echo "record exit $?"
