@@ -51,7 +51,9 @@ for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && bre
 # The publisher starts once the node's readers have matched (after any handshake).
 peer peer_pub env KPE_PEER_READERS=1 timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
 pub=$!
-sleep 8
+# The link goes down once 75 frames are out (7.5 s of the stream, after any handshake).
+sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
+for _ in $(seq 1 1200); do [ "$(sent)" -ge 75 ] && break; sleep 0.05; done
 down=$(mono)
 nft add rule inet kpe_down in iifname lo meta l4proto udp counter drop
 sleep "$outage"
