@@ -41,7 +41,7 @@ for who in unsecured rogue; do
   if [ $who = unsecured ]; then u="<CycloneDDS/>"; else u="$(cyclone010_uri "$DIR/rogue" peer_listen)"; fi
   CYCLONEDDS_URI="$u" timeout 60 "$PY10" "$peers/dds_peer.py" listen 1 1 12 >"$DIR/$who.listen" 2>&1 &
   l=$!
-  sleep 1
+  for _ in $(seq 1 300); do grep -q listening "$DIR/$who.listen" 2>/dev/null && break; sleep 0.1; done
   if [ $who = rogue ]; then u="$(cyclone010_uri "$DIR/rogue" peer_pub)"; fi
   "$PY" "$peers/rtps_sniff.py" "$DIR/sniff.$who.txt" 60 "$marker" >"$DIR/sniff.$who.out" &
   sniff=$!
@@ -51,11 +51,11 @@ for who in unsecured rogue; do
   echo "$who $(cat "$DIR/sniff.$who.out")"
   echo "$who: $(tail -1 "$DIR/$who.listen")"
 done
-sleep 1
+# Nothing more is expected: the outsiders' listeners waited 12 s for an encoding of theirs.
 kill -INT $node
 wait $node
 nrc=$?
-sleep 1
+# The node lingered 500 ms for delivery before it exited: the recorder has its last frames.
 kill -INT $rec
 wait $rec
 rrc=$?
