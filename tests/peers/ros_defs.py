@@ -62,6 +62,7 @@ class Camera:
         self.cx, self.cy = (k[2] - roi.x_offset) / bx, (k[5] - roi.y_offset) / by
         self.model = info.distortion_model
         self.d = [float(x) for x in info.d]
+        self.beyond = 0  # points mapped to the fold's edge
         if not any(self.d):
             self.d = []
 
@@ -71,13 +72,23 @@ class Camera:
         rad = (1 + k[0] * r2 + k[1] * r2**2 + k[4] * r2**3) / (1 + k[5] * r2 + k[6] * r2**2 + k[7] * r2**3)
         return x * rad + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x), y * rad + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y
 
-    def _fold(self, profile, cap):
-        """Where the profile stops rising (computed once per camera)."""
+    def _fold(self, slope, cap, bad=None):
+        """SPEC §2's fold: the first radius (theta) in (0, cap] where `slope`, the profile's
+        derivative, is <= 0 (or `bad` holds: a rational denominator <= 0), `cap` if none;
+        a scan in 1e-4 steps, then bisection to 1e-15 (computed once per camera)."""
         if getattr(self, "_top", None) is None:
+            stop = lambda r: slope(r) <= 0 or (bad is not None and bad(r))
             r = 0.0
-            while r < cap and profile(r + 1e-4) > profile(r):
+            while r < cap and not stop(r + 1e-4):
                 r += 1e-4
-            self._top = min(r, cap)
+            if r >= cap:
+                self._top = cap
+            else:
+                lo, hi = r, r + 1e-4
+                for _ in range(80):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (lo, mid) if stop(mid) else (mid, hi)
+                self._top = hi
         return self._top
 
     def ray(self, u, v):
@@ -91,9 +102,12 @@ class Camera:
         if self.model == "equidistant":
             k = self.d
             f = lambda t: t * (1 + k[0] * t**2 + k[1] * t**4 + k[2] * t**6 + k[3] * t**8)
-            top = self._fold(f, math.pi)
+            df = lambda t: 1 + 3 * k[0] * t**2 + 5 * k[1] * t**4 + 7 * k[2] * t**6 + 9 * k[3] * t**8
+            top = self._fold(df, math.pi)
             if rd >= f(top):
-                return None
+                # Beyond the fold: its edge, in the point's own direction (SPEC §2).
+                self.beyond += 1
+                return math.sin(top) * xd / rd, math.sin(top) * yd / rd, math.cos(top)
             lo, hi = 0.0, top
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
@@ -101,10 +115,21 @@ class Camera:
             t = 0.5 * (lo + hi)
             return math.sin(t) * xd / rd, math.sin(t) * yd / rd, math.cos(t)
         k = (self.d + [0.0] * 8)[:8]
-        prof = lambda r: r * (1 + k[0] * r * r + k[1] * r**4 + k[4] * r**6) / (1 + k[5] * r * r + k[6] * r**4 + k[7] * r**6)
-        top = self._fold(prof, 50.0)
+        num = lambda q: 1 + k[0] * q + k[1] * q**2 + k[4] * q**3
+        den = lambda q: 1 + k[5] * q + k[6] * q**2 + k[7] * q**3
+        prof = lambda r: r * num(r * r) / den(r * r)
+
+        def slope(r):
+            # d/dr [r N(r^2) / D(r^2)] has the sign of N D + 2 r^2 (N' D - N D').
+            q = r * r
+            dn, dd = k[0] + 2 * k[1] * q + 3 * k[4] * q**2, k[5] + 2 * k[6] * q + 3 * k[7] * q**2
+            return num(q) * den(q) + 2 * q * (dn * den(q) - num(q) * dd)
+
+        top = self._fold(slope, 100.0, lambda r: den(r * r) <= 0)
         if rd >= prof(top):
-            return None
+            # Beyond the fold: its edge, in the point's own direction (SPEC §2).
+            self.beyond += 1
+            return xd * top / rd, yd * top / rd, 1.0
         lo, hi = 0.0, top
         for _ in range(200):
             mid = 0.5 * (lo + hi)
