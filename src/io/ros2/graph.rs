@@ -224,10 +224,27 @@ fn dds_node(
             },
         })?;
     let spinner = node.spinner().map_err(creating("node spinner"))?;
+    // The spinner's first poll, here, makes its own readers (discovery info, clock) before
+    // this thread makes any entity: RustDDS with security deadlocks when two threads create
+    // endpoints at once (one holds the participant and waits for the security plugins, the
+    // other the reverse), which a secured node hit once in CI.
+    let mut spin = Box::pin(spinner.spin());
+    let waker = futures::task::noop_waker();
+    if let std::task::Poll::Ready(r) = spin
+        .as_mut()
+        .poll(&mut std::task::Context::from_waker(&waker))
+    {
+        return Err(r
+            .map_err(creating("node spinner"))
+            .err()
+            .unwrap_or_else(|| {
+                GraphError::Spinner(std::io::Error::other("the spinner stopped at once"))
+            }));
+    }
     std::thread::Builder::new()
         .name("ros2-spinner".into())
         .spawn(move || {
-            let _ = futures::executor::block_on(spinner.spin());
+            let _ = futures::executor::block_on(spin);
         })
         .map_err(GraphError::Spinner)?;
     Ok(node)
