@@ -336,15 +336,14 @@ impl RosGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Subscription<M>, GraphError> {
-        let what = || format!("subscription to {topic}");
         type_hashes::register(ty)?;
         match &mut self.backend {
             Backend::Dds { node, .. } => {
-                let t = node
-                    .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
-                    .map_err(creating(format!("topic {topic}")))?;
+                let t = dds_topic(node, topic, ty, &qos)?;
                 let s = node.create_subscription(&t, Some(qos));
-                Ok(Subscription::Dds(s.map_err(creating(what()))?))
+                Ok(Subscription::Dds(
+                    s.map_err(creating(format!("subscription to {topic}")))?,
+                ))
             }
             #[cfg(feature = "zenoh")]
             Backend::Zenoh(z) => Ok(Subscription::Zenoh(z.subscription(topic, ty, qos)?)),
@@ -358,15 +357,14 @@ impl RosGraph {
         ty: &str,
         qos: QosProfile,
     ) -> Result<Publisher<M>, GraphError> {
-        let what = || format!("publisher on {topic}");
         type_hashes::register(ty)?;
         match &mut self.backend {
             Backend::Dds { node, .. } => {
-                let t = node
-                    .create_topic(&topic_name(topic)?, type_name(ty)?, &qos)
-                    .map_err(creating(format!("topic {topic}")))?;
+                let t = dds_topic(node, topic, ty, &qos)?;
                 let p = node.create_publisher(&t, Some(qos));
-                Ok(Publisher::Dds(p.map_err(creating(what()))?))
+                Ok(Publisher::Dds(
+                    p.map_err(creating(format!("publisher on {topic}")))?,
+                ))
             }
             #[cfg(feature = "zenoh")]
             Backend::Zenoh(z) => Ok(Publisher::Zenoh(z.publisher(topic, ty, qos)?)),
@@ -395,6 +393,17 @@ impl RosGraph {
             Backend::Zenoh(z) => Ok(Server::Zenoh(z.server(name, &service, &service_type)?)),
         }
     }
+}
+
+/// The DDS topic of ROS topic `topic` (already remapped) and type `ty`.
+fn dds_topic(
+    node: &dds::Node,
+    topic: &str,
+    ty: &str,
+    qos: &QosProfile,
+) -> Result<dds::rustdds::Topic, GraphError> {
+    node.create_topic(&topic_name(topic)?, type_name(ty)?, qos)
+        .map_err(creating(format!("topic {topic}")))
 }
 
 fn creating(what: impl Into<String>) -> impl FnOnce(CreateError) -> GraphError {
