@@ -292,6 +292,48 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
 }
 
 #[test]
+#[ignore = "intermittent: in 1 of 3 runs the Cyclone listener got nothing after recovery while the node and the recorder did (issue 34); run with --ignored"]
+fn secured_link_down_past_the_peers_lease_recovers() {
+    // As above, but down for 15 s: past the Cyclone peers' 10 s lease, so the node expires
+    // both while they (holding the node's 50 s lease) keep their sessions. RustDDS patch
+    // 0014 keeps an expired participant's session until it is back: before it no frame
+    // ever came after the outage. A second kpe_node process (`record`, its own enclave)
+    // records the node's encodings through the same outage (node to node: neither lease
+    // expires) and must hold every one the listener took.
+    let py10 = common::cyclone_010_python();
+    let peers_py = common::python();
+    let dir = common::temp_dir("security_link_down_15_s");
+    let cmd = format!("bash {}", script("link_down.sh").display());
+    let (code, out, err) = in_netns(
+        &cmd,
+        &[
+            ("SECURE", "1"),
+            ("OUTAGE", "15"),
+            ("FRAMES", "300"),
+            ("RECORD", "1"),
+            ("PY", py10.as_str()),
+            ("PEERS_PY", peers_py.to_str().expect("utf8")),
+            ("DIR", dir.to_str().expect("utf8")),
+        ],
+    );
+    let all = format!("{out}{err}");
+    assert_eq!(code, 0, "{all}");
+    assert!(all.contains("outage 15."), "{all}");
+    // Every frame sent before the outage, and every one from the first that arrived after
+    // it on, arrived once and in order (dds_peer.py asserts it, and prints this line).
+    assert!(
+        all.contains("outside the outage: every one arrived"),
+        "{all}"
+    );
+    let common::Outage { before, after, .. } = common::outage_arrivals(&all);
+    assert!(before >= 50 && after >= 50, "{all}");
+    assert!(
+        all.contains("all ") && all.contains(" the listener took among them"),
+        "{all}"
+    );
+}
+
+#[test]
 fn secured_replay_node_and_record_deliver_every_frame() {
     // replay --publish ros2 --publish-inputs -> run -> record, each in its own enclave,
     // Enforce, all RustDDS: every input message recorded, and an encoding of every

@@ -11,6 +11,7 @@ usage:
   dds_peer.py clock SECS       receive /clock, print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
   dds_peer.py diag KEY SECS    print "KEY=value" from the first diagnostics holding KEY
+  dds_peer.py publish_and_listen N RATE SECS OUTAGE_FILE   both, on one participant
   dds_peer.py load TOPIC BOXES RATE SECS   BOXES-box detections at RATE Hz for SECS s; replies
                                on TOPIC counted and timed ("load ... sent S got G p50 P p99 Q")
 """
@@ -19,6 +20,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 
 from cyclonedds.core import Listener, Policy, Qos
@@ -334,8 +336,8 @@ def check(n):
     print(f"ok {n} frames, {checked} ROIs against f64; parameters and diagnostics checked", flush=True)
 
 
-def publish(n, rate, first=0):
-    p = Peer()
+def publish(n, rate, first=0, p=None):
+    p = p or Peer()
     p.wait_matched()
     time.sleep(0.3)
     # KPE_PEER_ORDER=detections-first: each frame's detections, then 50 ms later its camera
@@ -629,22 +631,34 @@ def index_of(stamp):
     return round(t / 33_333_333)
 
 
-def arrivals(secs, outage_file):
+def arrivals(secs, outage_file, p=None, ready=None):
     """Through a link outage (tests/scripts/link_down.sh): takes encodings for `secs`,
     each checked in f64, none twice, in stamp order; then reads the outage's monotonic
     start and end from `outage_file` and prints how many frames came before, during and
     after it, how soon after recovery the first one came, and the node's count of inputs
     lost in transit from its latest diagnostics."""
-    p = Peer()
+    p = p or Peer()
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
     print(f"peer: Cyclone DDS {peer_version()}", flush=True)
+    # "listening" once the node's encodings writer matched: the publisher starts after it,
+    # and frames the node published before this reader matched are not owed to it.
+    wait_until("kpe_node's encodings writer", lambda: has_match(enc_r, "publications"), 120)
     print("listening", flush=True)
+    if ready:
+        ready.set()
     got, lost = [], None
+    # KPE_ARRIVED_LOG: a file where each encoding's frame index and arrival time go, as they
+    # come (benches/secure_outages.sh waits on it).
+    arrived_log = open(os.environ["KPE_ARRIVED_LOG"], "w") if os.environ.get("KPE_ARRIVED_LOG") else None
     end = time.monotonic() + secs
     while time.monotonic() < end:
         now = time.monotonic()
-        got += [(index_of(m.header.stamp), now, m) for m in valid(enc_r.take(N=100))]
+        new = [(index_of(m.header.stamp), now, m) for m in valid(enc_r.take(N=100))]
+        if arrived_log and new:
+            arrived_log.write("".join(f"{i} {t}\n" for i, t, _ in new))
+            arrived_log.flush()
+        got += new
         for a in valid(diag_r.take(N=100)):
             for st in a.status:
                 lost = {kv.key: kv.value for kv in st.values}.get("input messages lost in transit", lost)
@@ -684,6 +698,21 @@ def arrivals(secs, outage_file):
           f"diagnostics: input messages lost in transit {lost}", flush=True)
 
 
+def publish_and_listen(n, rate, secs, outage_file):
+    """`publish` and `arrivals` on one participant (benches/secure_outages.sh): with two
+    secured Cyclone 0.10 participants, their lease expiring in every outage makes them
+    authenticate each other again each time, and Cyclone 0.10.2 crashes now and then doing
+    so (cyclonedds#1548), which is not what the bench measures."""
+    p = Peer()
+    ready = threading.Event()
+    listener = threading.Thread(target=arrivals, args=(secs, outage_file, p, ready))
+    listener.start()
+    if not ready.wait(150):
+        sys.exit("the listener never matched the node's encodings writer")
+    publish(n, rate, 0, p)
+    listener.join()
+
+
 def slow(secs):
     """A subscriber that reads one encoding a second from a reader that holds five (keep
     all, resource limits): it stops acknowledging, as a stalled process would."""
@@ -715,6 +744,8 @@ if __name__ == "__main__":
         publish(int(sys.argv[2]), float(sys.argv[3]), first)
     elif mode == "arrivals":
         arrivals(float(sys.argv[2]), sys.argv[3])
+    elif mode == "publish_and_listen":
+        publish_and_listen(int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5])
     elif mode == "slow":
         slow(float(sys.argv[2]))
     elif mode == "simtime":

@@ -14,6 +14,7 @@ checked in f64).
 """
 
 import sys
+import time
 
 from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsSubscription
 from cyclonedds.core import Policy, Qos
@@ -57,16 +58,41 @@ def main(ready, n):
     assert de[Policy.Reliability] == Policy.Reliability.BestEffort, de
     assert de[Policy.Durability] == Policy.Durability.Volatile, de
     wait_until("matches", lambda: has_match(det_w, "subscriptions") and has_match(enc_r, "publications"), 60)
+    # Our reader matching the node's writer does not mean the node's writer has matched our
+    # reader yet (an encoding published before that is not owed to us): warm-up frames,
+    # one at a time, until an encoding comes back. Their stamps precede those checked (the
+    # node takes stamps in order).
+    def came_back():
+        det = detections(stamp_of(0), 0, 8)
+        det.header.stamp = stamp_of(1 + len(warm))
+        warm.append(det)
+        det_w.write(det)
+        end = time.monotonic() + 0.2
+        while time.monotonic() < end:
+            if valid(enc_r.take(N=100)):
+                return True
+            time.sleep(0.01)
+        return False
+
+    warm = []
+    wait_until("a first encoding back", came_back, 60, lambda: f"{len(warm)} warm-up frames sent")
     sent = {}
     for i in range(n):
         d = detections(stamp_of(0), i, 8)
-        d.header.stamp = stamp_of(i)
+        d.header.stamp = stamp_of(1000 + i)
         for x in d.detections:
-            x.header.stamp = stamp_of(i)
+            x.header.stamp = stamp_of(1000 + i)
         sent[(d.header.stamp.sec, d.header.stamp.nanosec)] = d
         det_w.write(d)
     got = {}
-    wait_until(f"{n} encodings", lambda: got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in valid(enc_r.take(N=100))}) or len(got) >= n, 60, lambda: f"{len(got)}")
+    def take():
+        for m in valid(enc_r.take(N=100)):
+            k = (m.header.stamp.sec, m.header.stamp.nanosec)
+            if k in sent:  # late warm-up encodings are not counted
+                got[k] = m
+        return len(got) >= n
+
+    wait_until(f"{n} encodings", take, 60, lambda: f"{len(got)}")
     checked = sum(check_message(got[k], info, d, 4) for k, d in sent.items())
     assert checked >= 0.9 * sum(len(m.rois) for m in got.values()), checked
     print(f"qos overrides: camera info reader reliable + transient local, detections best effort; "

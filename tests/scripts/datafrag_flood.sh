@@ -9,7 +9,10 @@
 set -u
 peers="$(dirname "$0")/../peers"
 log=$(mktemp -d)
-"$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
+# One malloc arena: glibc reserves 64 MiB of address space for each new per-thread arena
+# (untouched, PROT_NONE), which showed in VmPeak as +64 MiB in one CI run; the virtual size
+# checked here is what the DDS stack reserves, not the allocator's arenas.
+MALLOC_ARENA_MAX=1 "$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
 node=$!
 timeout 120 "$PY" "$peers/dds_peer.py" listen 60 60 60 >"$log/listen.out" &
 listen=$!

@@ -11,19 +11,26 @@
 # - SECURE=1: SROS2, Enforce, governance asking for authentication and encryption; the peers
 #   are Cyclone 0.10 (PY is their Python) and the node takes its inputs reliably, so what the
 #   outage took is repaired after it. Cyclone repairs a protected sample in DATA_FRAGs whose
-#   payloads it encrypts fragment by fragment (RustDDS patch 0009).
-# Env: KPE, PY; SECURE, OUTAGE, FRAMES, DIR (logs and keystore; a new folder if unset).
+#   payloads it encrypts fragment by fragment (RustDDS patch 0009). An outage past the
+#   Cyclone peers' lease makes the node park their sessions (RustDDS patch 0013): they come
+#   back with the keys they had, or, when their lease for the node expired too, they begin a
+#   new handshake and the node authenticates them again.
+# - RECORD=1: a second kpe_node process, `record` (its own enclave when secured), records
+#   the node's encodings through the same outage; it must hold every encoding the listener
+#   took (record_covers.py, run with PEERS_PY, a Python with mcap-ros2-support).
+# Env: KPE, PY; SECURE, OUTAGE, FRAMES, RECORD, PEERS_PY, DIR (logs and keystore; a new
+# folder if unset).
 # Run inside netns.sh.
 set -u
 here="$(dirname "$0")"
 peers="$here/../peers"
 log=${DIR:-$(mktemp -d)}
-secure=${SECURE:-0}
+secure=${SECURE:-0} record=${RECORD:-0}
 outage=${OUTAGE:-5} frames=${FRAMES:-150}
 node_args=(run)
 if [ "$secure" = 1 ]; then
     . "$here/cyclone010_uri.sh"
-    bash "$here/make_keystore.sh" "$log/ks" /kpe_encoder /peer_pub /peer_listen || exit 1
+    bash "$here/make_keystore.sh" "$log/ks" /kpe_encoder /peer_pub /peer_listen /kpe_record || exit 1
     export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$log/ks"
     node_args=(run --ros-args -p qos.input:=reliable)
 fi
@@ -42,12 +49,19 @@ nft add table inet kpe_down || exit 1
 nft add chain inet kpe_down in '{ type filter hook input priority 0; }' || exit 1
 "$KPE" "${node_args[@]}" >"$log/node.out" 2>"$log/node.err" &
 node=$!
+if [ "$record" = 1 ]; then
+    rec_args=(record --out "$log/rec.mcap" --ros-args -p qos.input:=reliable)
+    ROS_SECURITY_ENCLAVE_OVERRIDE=/kpe_record "$KPE" "${rec_args[@]}" >"$log/rec.out" 2>"$log/rec.err" &
+    rec=$!
+fi
 # Secured peers spend a few seconds on the handshakes before the first frame.
 listen_s=$((frames / 10 + 13 + 7 * secure))
 export KPE_SENT_LOG="$log/sent"
-peer peer_listen timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
+peer peer_listen env KPE_ARRIVED_LOG="$log/arrived" timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
 listen=$!
-for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
+# The listener says "listening" once the node's encodings writer matched it.
+for _ in $(seq 1 600); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
+grep -q listening "$log/listen.out" || { echo "the listener never matched the node's encodings writer"; cat "$log/listen.out"; kill -INT $node ${rec:-} 2>/dev/null; exit 1; }
 # The publisher starts once the node's readers have matched (after any handshake).
 peer peer_pub env KPE_PEER_READERS=1 timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
 pub=$!
@@ -67,8 +81,15 @@ lrc=$?
 kill -INT $node
 wait $node
 nrc=$?
+rrc=0
+if [ "$record" = 1 ]; then
+    kill -INT $rec
+    wait $rec
+    rrc=$?
+    [ $rrc -eq 0 ] && { "${PEERS_PY:-$PY}" "$peers/record_covers.py" "$log/rec.mcap" "$log/arrived" || rrc=1; }
+fi
 nft delete table inet kpe_down
 cat "$log/pub.out" "$log/listen.out"
 grep -h 'kpe_node:' "$log/node.err"
-echo "secure=$secure: publisher=$prc listener=$lrc node=$nrc (logs: $log)"
-[ $prc -eq 0 ] && [ $lrc -eq 0 ] && [ $nrc -eq 0 ]
+echo "secure=$secure: publisher=$prc listener=$lrc node=$nrc record=$rrc (logs: $log)"
+[ $prc -eq 0 ] && [ $lrc -eq 0 ] && [ $nrc -eq 0 ] && [ $rrc -eq 0 ]
