@@ -27,6 +27,9 @@ pub struct Snapshot<'a> {
     pub lifecycle: Option<Managed>,
     /// Whether inputs are processed (false: a managed node that is inactive).
     pub active: bool,
+    /// Parameter sets the services accepted that the loop has applied (a peer that changed a
+    /// parameter waits for this count rather than for a guessed time).
+    pub parameter_sets_applied: u64,
     /// DDS Security: `off`, or `on (enforce, enclave /kpe_encoder)` and the like.
     pub security: &'a str,
 }
@@ -101,6 +104,9 @@ impl DiagnosticsState {
             .values
             .push(kv("input messages lost in transit", now.inputs_lost));
         inputs.values.push(kv("clock", now.clock));
+        inputs
+            .values
+            .push(kv("parameter sets applied", now.parameter_sets_applied));
         match now.lifecycle {
             None => inputs.values.push(kv("lifecycle", "unmanaged")),
             Some(m) => inputs.values.extend([
@@ -290,6 +296,7 @@ mod tests {
             clock: "wall",
             lifecycle: None,
             active: true,
+            parameter_sets_applied: 0,
             security: "off",
         }
     }

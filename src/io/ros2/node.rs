@@ -245,6 +245,8 @@ struct NodeState {
     active: bool,
     /// Inputs dropped while inactive.
     discarded: u64,
+    /// Pending parameter sets applied at a tick (diagnostics report it).
+    parameter_sets_applied: u64,
     /// Input messages lost in transit, one counter per row of `pipeline::INPUTS`.
     gaps: [SequenceGaps<Gid>; INPUTS.len()],
 }
@@ -270,6 +272,7 @@ impl NodeState {
             last_report_sim: None,
             active: false,
             discarded: 0,
+            parameter_sets_applied: 0,
             gaps: Default::default(),
         })
     }
@@ -446,6 +449,7 @@ impl NodeState {
         {
             self.pipeline.set_config(&next.pipeline_config());
             s.current = next;
+            self.parameter_sets_applied += 1;
         }
         self.diag
             .set_since_detections(self.last_detections.map(|t| t.elapsed()));
@@ -472,6 +476,7 @@ impl NodeState {
                 clock: &clock,
                 lifecycle,
                 active: self.active,
+                parameter_sets_applied: self.parameter_sets_applied,
                 security: &shell.security,
             },
         );

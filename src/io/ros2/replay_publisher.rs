@@ -21,10 +21,12 @@ use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::{RosMessage, encode_into};
 use crate::pipeline::{BlockView, EncodedFrame};
 
-/// How long the replay's node stays after its last message: reliable subscribers may still
-/// be repairing the last samples (a lost datagram is resent on their acknack), and leaving
-/// at once would drop them with the participant.
-const LINGER: Duration = Duration::from_secs(1);
+/// How long the replay's node stays at most after its last message for its reliable
+/// subscribers to acknowledge everything (as `ros2 bag play --wait-for-all-acked`): they may
+/// still be repairing the last samples (a lost datagram is resent on their acknack), and
+/// leaving at once drops them with the participant. A fixed one-second linger once lost the
+/// last detection of a replay under load (issue 34).
+const ACK_WAIT: Duration = Duration::from_secs(10);
 
 /// Input messages republished (or not: not CDR, or no publisher could be made).
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -209,7 +211,19 @@ impl Sink for Ros2Replay {
     }
 
     fn finish(self: Box<Self>) -> Result<(), OutputError> {
-        std::thread::sleep(LINGER);
+        // One deadline for all the writers; the clock is best effort (nothing to wait for).
+        let end = std::time::Instant::now() + ACK_WAIT;
+        let left = || end.saturating_duration_since(std::time::Instant::now());
+        let mut acked = self.output.wait_for_acknowledgments(left());
+        for p in self.inputs.values().flatten() {
+            acked &= p.wait_for_acknowledgments(left());
+        }
+        if !acked {
+            eprintln!(
+                "kpe_node replay: some ROS 2 subscribers had not acknowledged every message after {} s",
+                ACK_WAIT.as_secs()
+            );
+        }
         Ok(())
     }
 }

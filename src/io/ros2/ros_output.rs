@@ -41,6 +41,11 @@ impl RosOutput {
         }
     }
 
+    /// Waits up to `max_wait` for every reliable subscriber to acknowledge every frame.
+    pub fn wait_for_acknowledgments(&self, max_wait: std::time::Duration) -> bool {
+        self.publisher.wait_for_acknowledgments(max_wait)
+    }
+
     /// Frames replaced in the writer before some subscriber had acknowledged them.
     pub fn replaced(&self) -> u64 {
         replaced_unacknowledged(&self.publisher)
