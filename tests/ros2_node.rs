@@ -330,11 +330,45 @@ fn node_serves_a_fast_dds_peer_with_ros2_type_and_topic_names() {
         common::number_after(&out, "once and in order, ") >= 540,
         "{out}"
     );
+    // Besides the 30, the node encoded those of the peer's warm-up frames that reached it
+    // (sent one by one until an encoding came back; the first may precede the node's match).
+    let warm_up = common::number_after(&out, "an encoding came back after ");
+    let frames_in = common::number_after(&out, "kpe_node: ");
     assert!(
-        out.contains("kpe_node: 30 frames in, 30 encoded, 30 published"),
+        (31..=30 + warm_up).contains(&frames_in)
+            && out.contains(&format!(
+                "kpe_node: {frames_in} frames in, {frames_in} encoded, {frames_in} published"
+            )),
         "{out}"
     );
     println!("{}", common::peer_line(&out));
+}
+
+#[test]
+fn parameter_and_lifecycle_services_answer_fast_dds_requests_with_their_identity() {
+    // rmw_fastrtps_cpp's layout for real: the Fast DDS peer's requests carry a related
+    // sample identity (the client's reply reader), and every reply must name the request's
+    // own identity; all six parameter services, then the five lifecycle ones.
+    let peer = common::fastdds_peer();
+    for (which, calls, services) in [("params", 9, 6), ("lifecycle", 9, 5)] {
+        let (ok, out) = in_netns(
+            "node_fastdds_services.sh",
+            &[("PEER", peer.as_str()), ("WHICH", which)],
+        );
+        assert!(ok, "{which}: {out}");
+        assert!(
+            out.contains(&format!(
+                "answered {calls} calls, 0 with a wrong related sample identity"
+            )),
+            "{out}"
+        );
+        assert!(
+            out.contains(&format!(
+                "fastdds {which}: {calls} calls to {services} services"
+            )),
+            "{out}"
+        );
+    }
 }
 
 #[test]
@@ -350,7 +384,7 @@ fn parameter_services_answer_a_cyclone_peer_in_both_service_layouts() {
         assert!(ok, "{layout}: {out}");
         assert!(
             out.contains(&format!(
-                "{layout}: {n} names, get, set, describe and a refused set answered"
+                "{layout}: {n} names, get, set, describe, types, an atomic set and refused sets answered"
             )),
             "{out}"
         );

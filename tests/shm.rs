@@ -63,6 +63,14 @@ impl Peer {
     }
 }
 
+/// The frame sequence number of a consumer's summary line (`#<sequence> <stamp> ...`).
+fn sequence_of(line: &str) -> u64 {
+    line.strip_prefix('#')
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("not a frame line: {line}"))
+}
+
 fn example_consumer() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/kpe_consumer.py")
 }
@@ -366,25 +374,34 @@ fn killed_consumer_and_late_consumer_leave_the_node_publishing() {
         .expect("start replay");
     // The first consumer sees frames, then dies without a goodbye (SIGKILL) while it may
     // hold a sample.
-    for _ in 0..3 {
-        assert!(first.line(Duration::from_secs(30)).starts_with('#'));
-    }
+    let firsts: Vec<u64> = (0..3)
+        .map(|_| sequence_of(&first.line(Duration::from_secs(30))))
+        .collect();
     first.child.kill().expect("kill");
     first.child.wait().expect("reap");
-    // A new consumer attaches mid-stream and is served.
-    let mut second = Peer::start(
-        &example_consumer(),
-        &[&args[..], &["--frames", "5"]].concat(),
-    );
+    // A new consumer attaches mid-stream and is served: by its own count, every frame from
+    // the first it saw to the last (79), once each, in order.
+    let mut second = Peer::start(&example_consumer(), &args);
     assert!(
         second
             .line(Duration::from_secs(60))
             .starts_with("listening")
     );
-    for _ in 0..5 {
-        assert!(second.line(Duration::from_secs(30)).starts_with('#'));
+    let mut seen = vec![sequence_of(&second.line(Duration::from_secs(30)))];
+    while seen.last() != Some(&79) {
+        seen.push(sequence_of(&second.line(Duration::from_secs(30))));
     }
-    assert!(second.child.wait().expect("wait").success());
+    second.child.kill().expect("stop the second consumer");
+    second.child.wait().expect("reap");
+    assert_eq!(
+        firsts,
+        [0, 1, 2],
+        "the first consumer from the stream's start"
+    );
+    assert!(
+        seen.iter().zip(&seen[1..]).all(|(a, b)| b == &(a + 1)) && seen[0] > 2,
+        "the second consumer missed or repeated frames: {seen:?}"
+    );
 
     let done = replay.wait_with_output().expect("replay");
     let stdout = String::from_utf8_lossy(&done.stdout);

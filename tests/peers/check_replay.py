@@ -41,7 +41,7 @@ def main():
             by_rosbags[stamp_key(msg.header)] = msg
     assert set(by_mcap) == set(by_rosbags), "decoders disagree on the frames"
 
-    checked = skipped_points = frames = 0
+    checked = skipped_points = frames = total = 0
     for key, det in dets.items():
         info = infos[key]
         if info.k[0] == 0:
@@ -57,6 +57,7 @@ def main():
             assert decoded.num_frequencies == L and decoded.encoding == "kpe" and decoded.dense_layout == "chw"
             assert decoded.distortion_model == (info.distortion_model if cam.d else "")
             assert len(decoded.rois) == len(want), (len(decoded.rois), len(want))
+            total += len(want)
             for roi, (i, d, (x0, y0, x1, y1, clipped)) in zip(decoded.rois, want):
                 assert roi.id == (d.id or str(i)), (roi.id, d.id, i)
                 assert (roi.x_min, roi.y_min, roi.x_max, roi.y_max) == (x0, y0, x1, y1), "box"
@@ -84,8 +85,8 @@ def main():
                             ref = [math.sin(f * a[0]), math.cos(f * a[0]), math.sin(f * a[1]), math.cos(f * a[1])]
                             assert np.max(np.abs(dense[4 * k:4 * k + 4, ii, jj] - ref)) <= TOL, ("dense", key, roi.id)
                 checked += 1
-    assert frames >= 10 and checked >= 60, (frames, checked)
-    print(f"ok {frames} frames, {checked} ROI checks (ROIs x 2 decoders) against the f64 reference; {skipped_points} skipped for points beyond a fold")
+    assert frames >= 10 and total >= 60 and checked >= 0.9 * total, (frames, checked, total)
+    print(f"ok {frames} frames, {checked} of {total} ROI checks (ROIs x 2 decoders) against the f64 reference; {skipped_points} skipped for points beyond a fold")
 
 
 if __name__ == "__main__":

@@ -51,7 +51,7 @@ def main():
         elif m.channel.topic == "/detections":
             dets[key] = m.ros_msg
 
-    frames, checked, skipped = 0, 0, 0
+    frames, checked, skipped, total = 0, 0, 0, 0
     seen = set()
     deadline = time.monotonic() + 120
     while frames < expected:
@@ -76,6 +76,7 @@ def main():
         assert (h.dense_channels, h.dense_height, h.dense_width) == (4 * L, DH, DW)
         want = [(i, b) for i, b in ((i, box_of(d, cam.w, cam.h)) for i, d in enumerate(det.detections)) if b is not None]
         assert h.num_rois == len(want), (h.num_rois, len(want))
+        total += len(want)
         for r, (i, (x0, y0, x1, y1, clipped)) in enumerate(want):
             rec = a["rois"][r]
             assert (rec["x_min"], rec["y_min"], rec["x_max"], rec["y_max"]) == (x0, y0, x1, y1), "box"
@@ -103,8 +104,9 @@ def main():
             checked += 1
         sample.delete()
         frames += 1
-    assert checked >= 30, checked
-    print(f"ok {frames} frames, {checked} ROIs against the f64 reference; {skipped} points beyond a fold skipped", flush=True)
+    # Every ROI is checked but those whose five points have no inverse (none, with the fold rule).
+    assert total >= 30 and checked >= 0.9 * total, (checked, total)
+    print(f"ok {frames} frames, {checked} of {total} ROIs against the f64 reference; {skipped} points beyond a fold skipped", flush=True)
 
 
 if __name__ == "__main__":

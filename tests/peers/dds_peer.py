@@ -8,7 +8,8 @@ usage:
                                RATE Hz, stamps from frame I on; print "sent N"
   dds_peer.py latency N TOPIC  N detections one at a time; round trip to TOPIC (p50/p99 in us)
   dds_peer.py simtime SECS     /clock at 10x wall time into a use_sim_time node; diagnostics follow
-  dds_peer.py clock SECS       receive /clock, print its count and rate
+  dds_peer.py clock SECS LOG DONE  receive /clock until LOG's last log time or the replay's end
+                               (the file DONE exists), print its count and rate
   dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
   dds_peer.py diag KEY SECS    print "KEY=value" from the first diagnostics holding KEY
   dds_peer.py publish_and_listen N RATE SECS OUTAGE_FILE   both, on one participant
@@ -272,11 +273,19 @@ def check_message(m, info, det, L):
     return checked
 
 
+def mostly_checked(checked, msgs, what="ROIs"):
+    """At least 90 % of the ROIs of `msgs` were compared with f64 (with SPEC's fold rule a
+    ROI is skipped only where the reference's inverse does not converge)."""
+    total = sum(len(m.rois) for m in msgs)
+    assert total > 0 and checked >= 0.9 * total, f"only {checked} of {total} {what} checked against f64"
+    return checked
+
+
 def check_frames(enc_r, infos, dets, n, L):
     got = {}
     wait_until(f"{n} encodings", lambda: (got.update({(m.header.stamp.sec, m.header.stamp.nanosec): m for m in valid(enc_r.take(N=1000))}) or len(got) >= n), 60)
     assert len(got) == n, len(got)
-    return sum(check_message(got[key], infos[key], det, L) for key, det in dets.items())
+    return mostly_checked(sum(check_message(got[key], infos[key], det, L) for key, det in dets.items()), got.values())
 
 
 def check(n):
@@ -303,7 +312,16 @@ def check(n):
     assert res.successful, res
     got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies"]))
     assert got.values[0].integer_value == 3, got
-    time.sleep(1.5)  # applied between frames, at the node's next tick
+    # Applied between frames, at the node's next tick, which its diagnostics then count.
+    def applied():
+        for a in valid(diag_r.take(N=100)):
+            for st in a.status:
+                v = {kv.key: kv.value for kv in st.values}
+                if int(v.get("parameter sets applied", "0")) >= 1:
+                    return True
+        return False
+
+    wait_until("diagnostics counting the parameter set applied", applied, 30)
 
     infos, dets = {}, {}
     for i in range(n):
@@ -459,21 +477,31 @@ def load(topic, boxes, rate, secs):
           f"p50 {q(0.5):.0f} p99 {q(0.99):.0f} sent_at {n / sending:.1f}", flush=True)
 
 
-def clock(timeout):
-    """Receives /clock (best effort, as ROS 2's clock QoS) until nothing came for 2 s after
-    the first message, or `timeout`; prints the count, the wall-time rate and the log times."""
+def clock(timeout, log_path, done_path):
+    """Receives /clock (best effort, as ROS 2's clock QoS) until a tick at the last log time of
+    the replayed file `log_path` came or, the replay having ended (`done_path` exists), what
+    it sent has been taken; or `timeout`. Prints the count, the wall-time rate and the log
+    times."""
+    from mcap.reader import make_reader
+    with open(log_path, "rb") as f:
+        last = make_reader(f).get_summary().statistics.message_end_time
     dp = DomainParticipant()
     qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100),
               Policy.DataRepresentation(use_cdrv0_representation=True))
     r = DataReader(dp, Topic(dp, "rt/clock", T.Clock), qos=qos)
     print("listening", flush=True)
-    got, times = [], []
+    got, times, ended = [], [], None
     end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        for m in [m for m in r.take(N=100) if hasattr(m, "clock")]:
+    while time.monotonic() < end and not (got and got[-1] >= last):
+        new = [m for m in r.take(N=100) if hasattr(m, "clock")]
+        for m in new:
             got.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec)
             times.append(time.monotonic())
-        if times and time.monotonic() - times[-1] > 2.0:
+        if ended is None and os.path.exists(done_path):
+            ended = time.monotonic()
+        # The replay has exited, so all it sent is in this process's socket already: one
+        # empty take after a short wait ends it.
+        if ended is not None and not new and time.monotonic() - ended > 0.2:
             break
         time.sleep(0.005)
     assert len(got) >= 2, f"{len(got)} /clock messages"
@@ -598,9 +626,8 @@ def listen(n_enc, n_det, timeout, frames=None):
         assert stamps == wanted, f"not every frame, once, in order: missing frames {missing}"
         for i, (m, s) in enumerate(zip(enc, want)):
             checked += check_message(m, camera_info(s), detections(s, i), 4)
+        mostly_checked(checked, enc)
     rois = sum(len(m.rois) for m in enc)
-    # ROIs with a point beyond the lens's fold are left to the Rust tests: this reference
-    # has no fold rule.
     print(f"received {len(enc)} encodings, {len(det)} detections, {len(info)} camera infos; "
           f"{checked} of {rois} ROIs checked against f64", flush=True)
     if len(det) < n_det:
@@ -667,6 +694,7 @@ def arrivals(secs, outage_file, p=None, ready=None):
     assert len(set(idx)) == len(idx), "an encoding twice"
     assert idx == sorted(idx), "out of order"
     checked = sum(check_message(m, camera_info(stamp_of(i)), detections(stamp_of(i), i), 4) for i, _, m in got)
+    mostly_checked(checked, [m for _, _, m in got])
     with open(outage_file) as f:
         down, up = (float(x) for x in f.read().split())
     before = sum(1 for _, t, _ in got if t < down)
@@ -751,7 +779,7 @@ if __name__ == "__main__":
     elif mode == "simtime":
         simtime(float(sys.argv[2]))
     elif mode == "clock":
-        clock(float(sys.argv[2]))
+        clock(float(sys.argv[2]), sys.argv[3], sys.argv[4])
     elif mode == "listen":
         frames = int(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[5] == "--frames" else None
         listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)

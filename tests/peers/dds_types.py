@@ -403,8 +403,7 @@ def lifecycle_services(cyclone_header):
 
 
 def parameter_services(cyclone_header):
-    """The rcl_interfaces services `list_parameters`, `get_parameters` and `set_parameters`,
-    {service: (Request, Response)}, with rmw_cyclonedds_cpp's 16-byte header first when
+    """The six rcl_interfaces parameter services, {service: (Request, Response)}, with rmw_cyclonedds_cpp's 16-byte header first when
     `cyclone_header` (see `lifecycle_services`)."""
     struct = service_struct_maker("rcl_interfaces", cyclone_header)
     return {
@@ -417,6 +416,11 @@ def parameter_services(cyclone_header):
         "describe_parameters": (struct("DescribeParameters", "Request", [("names", sequence[str], list)]),
                                 struct("DescribeParameters", "Response",
                                        [("descriptors", sequence[ParameterDescriptor], list)])),
+        "get_parameter_types": (struct("GetParameterTypes", "Request", [("names", sequence[str], list)]),
+                                struct("GetParameterTypes", "Response", [("types", sequence[uint8], list)])),
+        "set_parameters_atomically": (struct("SetParametersAtomically", "Request", [("parameters", sequence[Parameter], list)]),
+                                      struct("SetParametersAtomically", "Response",
+                                             [("result", SetParametersResult, SetParametersResult)])),
     }
 
 

@@ -5,11 +5,17 @@
 // in f64, so the wire (discovery, QoS matching, reliability, type names) is Fast DDS's own.
 //
 // usage: fastdds_peer FRAMES_IN ENCODINGS_OUT N RATE_HZ TIMEOUT_S
-//   FRAMES_IN: records of kind ('c' camera info, 'd' detections), u32 LE length, CDR.
+//   FRAMES_IN: records of kind ('c' camera info, 'd' detections; 'C', 'D' their warm-up
+//   frames), u32 LE length, CDR.
 //   ENCODINGS_OUT: each received encoding as u32 LE length and CDR.
 // Exit 0 once N encodings arrived, 1 otherwise.
+//
+// usage: fastdds_peer services REQUESTS_IN REPLIES_OUT TIMEOUT_S
+//   Service calls as rmw_fastrtps_cpp makes them (fastdds_peer_services.hpp, fastdds_services.py).
 
+#include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -84,6 +90,12 @@ static bool read_records(const char* path, std::vector<Record>& out) {
     return true;
 }
 
+// The header stamp's seconds of a CDR sample that starts with a std_msgs/Header (after the
+// four bytes of encapsulation), little-endian as this peer's samples are.
+static uint32_t stamp_sec(const Bytes& b) {
+    return b[4] | b[5] << 8 | b[6] << 16 | uint32_t(b[7]) << 24;
+}
+
 static bool wait_for(const char* what, double secs, const std::function<bool()>& cond) {
     auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(secs);
     while (!cond()) {
@@ -96,9 +108,19 @@ static bool wait_for(const char* what, double secs, const std::function<bool()>&
     return true;
 }
 
-int main(int argc, char** argv) {
+static DomainParticipant* make_participant() {
+    const char* dom = std::getenv("ROS_DOMAIN_ID");
+    DomainParticipantQos pq;
+    pq.name("fastdds_peer");
+    return DomainParticipantFactory::get_instance()->create_participant(dom ? std::atoi(dom) : 0, pq);
+}
+
+#include "fastdds_peer_services.hpp"
+
+static int run_frames(int argc, char** argv) {
     if (argc != 6) {
-        std::cerr << "usage: fastdds_peer FRAMES_IN ENCODINGS_OUT N RATE_HZ TIMEOUT_S\n";
+        std::cerr << "usage: fastdds_peer FRAMES_IN ENCODINGS_OUT N RATE_HZ TIMEOUT_S\n"
+                     "       fastdds_peer services REQUESTS_IN REPLIES_OUT TIMEOUT_S\n";
         return 2;
     }
     std::vector<Record> records;
@@ -110,10 +132,7 @@ int main(int argc, char** argv) {
     const double rate = std::stod(argv[4]), timeout = std::stod(argv[5]);
     std::cout << "peer: Fast DDS " << FASTRTPS_VERSION_STR << " (Debian's libfastrtps)" << std::endl;
 
-    const char* dom = std::getenv("ROS_DOMAIN_ID");
-    DomainParticipantQos pq;
-    pq.name("fastdds_peer");
-    auto* dp = DomainParticipantFactory::get_instance()->create_participant(dom ? std::atoi(dom) : 0, pq);
+    auto* dp = make_participant();
     if (!dp) return 1;
     TypeSupport info_t(new RawCdr("sensor_msgs::msg::dds_::CameraInfo_"));
     TypeSupport det_t(new RawCdr("vision_msgs::msg::dds_::Detection2DArray_"));
@@ -153,17 +172,26 @@ int main(int argc, char** argv) {
     };
     if (!wait_for("kpe_node's endpoints", 60, matched)) return 1;
     std::cout << "matched kpe_node" << std::endl;
-    // The node may not have matched our reader yet when we see its writer (discovery
-    // completes per side); a volatile writer owes a late reader nothing.
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
 
+    // Seeing the node's endpoints does not mean the node sees ours yet (discovery completes
+    // per side), and a volatile writer owes a late reader nothing. So warm-up frames (kinds
+    // 'C' and 'D', stamped before every checked frame, as the node encodes no frame older
+    // than one it encoded) go out one by one until an encoding comes back; encodings of
+    // warm-up stamps are not written out.
+    uint32_t first_sec = UINT32_MAX;
+    for (auto& r : records)
+        if (r.kind == 'd' && r.cdr.size() >= 8) first_sec = std::min(first_sec, stamp_sec(r.cdr));
     std::ofstream out(argv[2], std::ios::binary);
-    size_t got = 0;
+    size_t got = 0, warm_got = 0;
     auto drain = [&]() {
         Bytes b;
         SampleInfo si;
         while (enc_r->take_next_sample(&b, &si) == ReturnCode_t::RETCODE_OK) {
             if (!si.valid_data) continue;
+            if (b.size() >= 8 && stamp_sec(b) < first_sec) {
+                ++warm_got;
+                continue;
+            }
             uint32_t len = static_cast<uint32_t>(b.size());
             uint8_t h[4] = {uint8_t(len), uint8_t(len >> 8), uint8_t(len >> 16), uint8_t(len >> 24)};
             out.write(reinterpret_cast<char*>(h), 4);
@@ -171,8 +199,29 @@ int main(int argc, char** argv) {
             ++got;
         }
     };
+    size_t warm_sent = 0;
+    for (auto& r : records) {
+        if (r.kind != 'C' && r.kind != 'D') continue;
+        Bytes b = r.cdr;
+        (r.kind == 'C' ? info_w : det_w)->write(&b);
+        if (r.kind == 'D') {
+            ++warm_sent;
+            for (int i = 0; i < 10 && warm_got == 0; ++i) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                drain();
+            }
+            if (warm_got > 0) break;
+        }
+    }
+    if (warm_got == 0) {
+        std::cout << "no encoding came back for " << warm_sent << " warm-up frames" << std::endl;
+        return 1;
+    }
+    std::cout << "warm-up: an encoding came back after " << warm_sent << " frames" << std::endl;
+
     size_t frame = 0;
     for (auto& r : records) {
+        if (r.kind != 'c' && r.kind != 'd') continue;
         Bytes b = r.cdr;
         if ((r.kind == 'c' ? info_w : det_w)->write(&b) != true) {
             std::cout << "write failed" << std::endl;
@@ -194,4 +243,9 @@ int main(int argc, char** argv) {
     dp->delete_contained_entities();
     DomainParticipantFactory::get_instance()->delete_participant(dp);
     return got >= n ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+    if (argc == 5 && std::string(argv[1]) == "services") return run_services(argv[2], argv[3], std::stod(argv[4]));
+    return run_frames(argc, argv);
 }

@@ -7,7 +7,8 @@ usage: param_peer.py enhanced|cyclone N
 Checks: list_parameters gives N names, get_parameters the defaults, set_parameters takes a
 valid runtime value (read back) and refuses an out-of-range one with a reason,
 describe_parameters gives the table's descriptions, ranges and read-only flags (start-up
-parameters and QoS overrides are read-only, as rclcpp marks them).
+parameters and QoS overrides are read-only, as rclcpp marks them), get_parameter_types the
+types, set_parameters_atomically refuses a set with one bad value whole and applies a good one.
 """
 
 import sys
@@ -44,7 +45,16 @@ def main(layout, n):
     assert rs.type == 3 and rs.floating_point_range and rs.floating_point_range[0].from_value == 0.05, rs
     assert q.read_only and q.type == 4 and q.description, q
     assert unknown.type == 0, unknown  # not set
-    print(f"{layout}: {len(names)} names, get, set, describe and a refused set answered", flush=True)
+    types = s.call("get_parameter_types", names=["num_frequencies", "topics.image", "roi.scale", "no.such"]).types
+    assert list(types) == [2, 4, 3, 0], types  # integer, string, double, not set
+    at = s.call("set_parameters_atomically", parameters=[T.Parameter(name="num_frequencies", value=pv_int(5)),
+                                                         T.Parameter(name="num_frequencies", value=pv_int(-1))]).result
+    assert not at.successful and at.reason, at  # one bad value: none applied
+    assert s.call("get_parameters", names=["num_frequencies"]).values[0].integer_value == 6
+    at = s.call("set_parameters_atomically", parameters=[T.Parameter(name="num_frequencies", value=pv_int(5))]).result
+    assert at.successful, at
+    assert s.call("get_parameters", names=["num_frequencies"]).values[0].integer_value == 5
+    print(f"{layout}: {len(names)} names, get, set, describe, types, an atomic set and refused sets answered", flush=True)
 
 
 if __name__ == "__main__":

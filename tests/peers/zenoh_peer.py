@@ -36,7 +36,7 @@ from zenoh_ros2_sdk.utils import compute_service_type_hash, compute_type_hash_fr
 
 sys.path.insert(0, os.path.dirname(__file__))
 import dds_types as T  # noqa: E402
-from dds_peer import camera_info, check_message, detections, stamp_of  # noqa: E402
+from dds_peer import camera_info, check_message, detections, mostly_checked, stamp_of  # noqa: E402
 
 DOMAIN = 0
 NODE = "/kpe_encoder"
@@ -193,7 +193,7 @@ def check_in_order(enc, sent):
     assert stamps == [k for k, _, _ in sent], (len(stamps), len(sent))
     seqs = [s for s, _ in enc]
     assert seqs == sorted(set(seqs)), "attachment sequence numbers repeat or go back"
-    return sum(check_message(m, ci, d, L) for (_, m), (_, ci, d) in zip(enc, sent))
+    return mostly_checked(sum(check_message(m, ci, d, L) for (_, m), (_, ci, d) in zip(enc, sent)), [m for _, m in enc])
 
 
 def check_graph(p, keys):

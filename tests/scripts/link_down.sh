@@ -24,6 +24,7 @@
 set -u
 here="$(dirname "$0")"
 peers="$here/../peers"
+. "$here/wait_for.sh"
 log=${DIR:-$(mktemp -d)}
 secure=${SECURE:-0} record=${RECORD:-0}
 outage=${OUTAGE:-5} frames=${FRAMES:-150}
@@ -67,7 +68,7 @@ peer peer_pub env KPE_PEER_READERS=1 timeout $((listen_s + 45)) "$PY" "$peers/dd
 pub=$!
 # The link goes down once 75 frames are out (7.5 s of the stream, after any handshake).
 sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
-for _ in $(seq 1 1200); do [ "$(sent)" -ge 75 ] && break; sleep 0.05; done
+wait_for "75 frames sent" 90 eval '[ "$(sent)" -ge 75 ]'
 down=$(mono)
 nft add rule inet kpe_down in iifname lo meta l4proto udp counter drop
 sleep "$outage"

@@ -3,6 +3,7 @@
 # Env: KPE, PY, OUT. Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
+. "$(dirname "$0")/wait_for.sh"
 log=$(mktemp -d)
 "$KPE" record --out "$OUT" --ros-args -p qos.input:=reliable >"$log/rec.out" 2>"$log/rec.err" &
 rec=$!
@@ -13,7 +14,7 @@ timeout 60 "$PY" "$peers/dds_peer.py" publish 400 100 >"$log/peer.out" &
 peer=$!
 sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
 size() { stat -c %s "$OUT" 2>/dev/null || echo 0; }
-for _ in $(seq 1 1200); do [ "$(sent)" -ge 200 ] && [ "$(size)" -gt 65536 ] && break; sleep 0.05; done
+wait_for "200 frames sent and a first chunk written" 60 eval '[ "$(sent)" -ge 200 ] && [ "$(size)" -gt 65536 ]'
 echo "SIGKILL to the recorder after $(sent) frames sent, its file at $(size) bytes"
 kill -KILL $rec
 wait $rec

@@ -5,6 +5,7 @@
 # Env: KPE, PY, OUT (the .mcap to write). Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
+. "$(dirname "$0")/wait_for.sh"
 log=$(mktemp -d)
 "$KPE" record --out "$OUT" --ros-args -p qos.input:=reliable >"$log/rec.out" 2>"$log/rec.err" &
 rec=$!
@@ -13,14 +14,14 @@ node=$!
 # An independent count of what the node publishes: frames 0..k-1, once each, checked in f64.
 timeout 120 "$PY" "$peers/dds_peer.py" listen 150 150 15 --frames -1 >"$log/listen.out" &
 listen=$!
-for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
+wait_for "the listener" 30 has_line "$log/listen.out" listening
 # The publisher waits for its readers (node, recorder, listener) before its first frame, and
 # logs each frame it sends; the node gets SIGINT once 75 of the 150 are out.
 export KPE_SENT_LOG="$log/sent"
 KPE_PEER_READERS=3 timeout 120 "$PY" "$peers/dds_peer.py" publish 150 60 >"$log/peer.out" &
 peer=$!
 sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
-for _ in $(seq 1 1200); do [ "$(sent)" -ge 75 ] && break; sleep 0.05; done
+wait_for "75 frames sent" 60 eval '[ "$(sent)" -ge 75 ]'
 echo "SIGINT to the node after $(sent) frames sent"
 kill -INT $node
 wait $node

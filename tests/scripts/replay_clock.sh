@@ -4,13 +4,16 @@
 # Env: KPE, PY, DIR (scratch folder). Run inside netns.sh.
 set -u
 peers="$(dirname "$0")/../peers"
+. "$(dirname "$0")/wait_for.sh"
+rm -f "$DIR/replay.done"
 "$KPE" synth --out "$DIR/in.mcap" --frames 40 >/dev/null || exit 1
-timeout 90 "$PY" "$peers/dds_peer.py" clock 60 >"$DIR/peer.out" &
+timeout 90 "$PY" "$peers/dds_peer.py" clock 60 "$DIR/in.mcap" "$DIR/replay.done" >"$DIR/peer.out" &
 peer=$!
-for _ in $(seq 1 300); do grep -q listening "$DIR/peer.out" 2>/dev/null && break; sleep 0.1; done
+wait_for "the clock listener" 30 has_line "$DIR/peer.out" listening
 # 40 frames at 10 Hz: 3.9 s of log time at --rate 1, after 8 s for discovery (see replay_ros2.sh).
 "$KPE" replay "$DIR/in.mcap" --out "$DIR/out.mcap" --publish ros2 --rate 1 --delay 8 --clock 20
 rrc=$?
+touch "$DIR/replay.done"
 wait $peer
 prc=$?
 cat "$DIR/peer.out"

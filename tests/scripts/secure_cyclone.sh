@@ -11,6 +11,7 @@
 set -u
 here="$(dirname "$0")"
 peers="$here/../peers"
+. "$here/wait_for.sh"
 bash "$here/make_keystore.sh" "$DIR/ks" /kpe_encoder /kpe_record /peer_pub /peer_listen || exit 1
 bash "$here/make_keystore.sh" "$DIR/rogue" /peer_pub /peer_listen || exit 1
 . "$here/cyclone010_uri.sh"
@@ -22,7 +23,7 @@ node=$!
 # The listener says "listening" once the node's diagnostics reach it (secured matching).
 KPE_PEER_WAIT_NODE=1 CYCLONEDDS_URI="$(cyclone010_uri "$DIR/ks" peer_listen)" timeout 150 "$PY10" "$peers/dds_peer.py" listen 20 20 60 --frames 20 >"$DIR/listen.out" 2>&1 &
 listen=$!
-for _ in $(seq 1 900); do grep -q listening "$DIR/listen.out" 2>/dev/null && break; sleep 0.1; done
+wait_for "the secured listener" 90 has_line "$DIR/listen.out" listening
 # The publisher starts once the node, the recorder and the listener have matched its writers
 # (with security, that is after each handshake; it once took longer than 5 s under load).
 marker="kpe-plaintext-marker-$$"
@@ -41,7 +42,7 @@ for who in unsecured rogue; do
   if [ $who = unsecured ]; then u="<CycloneDDS/>"; else u="$(cyclone010_uri "$DIR/rogue" peer_listen)"; fi
   CYCLONEDDS_URI="$u" timeout 60 "$PY10" "$peers/dds_peer.py" listen 1 1 12 >"$DIR/$who.listen" 2>&1 &
   l=$!
-  for _ in $(seq 1 300); do grep -q listening "$DIR/$who.listen" 2>/dev/null && break; sleep 0.1; done
+  wait_for "the $who listener" 30 has_line "$DIR/$who.listen" listening
   if [ $who = rogue ]; then u="$(cyclone010_uri "$DIR/rogue" peer_pub)"; fi
   "$PY" "$peers/rtps_sniff.py" "$DIR/sniff.$who.txt" 60 "$marker" >"$DIR/sniff.$who.out" &
   sniff=$!
