@@ -67,17 +67,6 @@ impl<M: Serialize> Publisher<M> {
         }
     }
 
-    /// Waits up to `max_wait` for every reliable DDS subscription to acknowledge all that
-    /// was published (ros2-client patch 0009); false on the timeout. Zenoh has no
-    /// acknowledgments: true at once.
-    pub fn wait_for_acknowledgments(&self, max_wait: std::time::Duration) -> bool {
-        match self {
-            Self::Dds(p) => p.wait_for_acknowledgments(max_wait).unwrap_or(false),
-            #[cfg(feature = "zenoh")]
-            Self::Zenoh(_) => true,
-        }
-    }
-
     /// The DDS writer, for what only RustDDS counts (frames replaced unacknowledged).
     pub fn dds(&self) -> Option<&dds::Publisher<M>> {
         match self {

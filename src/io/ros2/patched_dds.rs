@@ -15,6 +15,18 @@ pub fn replaced_unacknowledged<M: Serialize>(publisher: &Publisher<M>) -> u64 {
     })
 }
 
+/// Waits up to `max_wait` for every reliable DDS subscriber of `publisher` to acknowledge all
+/// it published (ros2-client patch 0009); false on the timeout. Zenoh has no
+/// acknowledgments: true at once.
+pub fn wait_for_acknowledgments<M: Serialize>(
+    publisher: &Publisher<M>,
+    max_wait: std::time::Duration,
+) -> bool {
+    publisher
+        .dds()
+        .is_none_or(|p| p.wait_for_acknowledgments(max_wait).unwrap_or(false))
+}
+
 /// The RIHS01 hash of `dds_type` that Zenoh keys and DDS USER_DATA carry (ros2-client
 /// patches 0005 and 0008).
 pub fn register_type_hash(dds_type: &str, rihs01: &str) -> Result<(), String> {

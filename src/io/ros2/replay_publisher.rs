@@ -216,7 +216,7 @@ impl Sink for Ros2Replay {
         let left = || end.saturating_duration_since(std::time::Instant::now());
         let mut acked = self.output.wait_for_acknowledgments(left());
         for p in self.inputs.values().flatten() {
-            acked &= p.wait_for_acknowledgments(left());
+            acked &= super::patched_dds::wait_for_acknowledgments(p, left());
         }
         if !acked {
             eprintln!(

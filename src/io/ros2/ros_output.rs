@@ -5,7 +5,7 @@ use ros2_client::QosProfile;
 
 use super::graph::{GraphError, RosGraph};
 use super::middleware::Publisher;
-use super::patched_dds::replaced_unacknowledged;
+use super::patched_dds::{replaced_unacknowledged, wait_for_acknowledgments};
 use super::raw_cdr::RawCdr;
 
 use crate::io::sink::{OutputError, Sink, SinkCounter, SinkReport};
@@ -43,7 +43,7 @@ impl RosOutput {
 
     /// Waits up to `max_wait` for every reliable subscriber to acknowledge every frame.
     pub fn wait_for_acknowledgments(&self, max_wait: std::time::Duration) -> bool {
-        self.publisher.wait_for_acknowledgments(max_wait)
+        wait_for_acknowledgments(&self.publisher, max_wait)
     }
 
     /// Frames replaced in the writer before some subscriber had acknowledged them.
