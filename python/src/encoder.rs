@@ -70,13 +70,20 @@ fn image_of(image: &Bound<'_, PyUntypedArray>, encoding: Option<&str>) -> PyResu
         return Err(value_error(format!("image is empty ({w} x {h})")));
     }
     let (data, bytes_per_channel) =
+        // A C-contiguous array (what cv2, PIL and torch hand over) is one memcpy; ndarray's
+        // element iterator, the general case, made a 1080p rgb8 frame cost 15 ms.
         if let Ok(a) = image.extract::<numpy::PyReadonlyArrayDyn<'_, u8>>() {
-            (a.as_array().iter().copied().collect::<Vec<u8>>(), 1)
+            let data = match a.as_slice() {
+                Ok(s) => s.to_vec(),
+                Err(_) => a.as_array().iter().copied().collect(),
+            };
+            (data, 1)
         } else if let Ok(a) = image.extract::<numpy::PyReadonlyArrayDyn<'_, u16>>() {
-            (
-                a.as_array().iter().flat_map(|v| v.to_le_bytes()).collect(),
-                2,
-            )
+            let data = match a.as_slice() {
+                Ok(s) => s.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                Err(_) => a.as_array().iter().flat_map(|v| v.to_le_bytes()).collect(),
+            };
+            (data, 2)
         } else {
             return Err(value_error(format!(
                 "image dtype must be uint8 or uint16, got {}",
