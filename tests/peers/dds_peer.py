@@ -630,6 +630,11 @@ def listen(n_enc, n_det, timeout, frames=None):
     rois = sum(len(m.rois) for m in enc)
     print(f"received {len(enc)} encodings, {len(det)} detections, {len(info)} camera infos; "
           f"{checked} of {rois} ROIs checked against f64", flush=True)
+    if len(enc) < n_enc:
+        # As for the detections below: the first ones lost tell a late match.
+        got = sorted((m.header.stamp.sec, m.header.stamp.nanosec) for m in enc)
+        print(f"encodings received: first stamps {got[:2]}, last {got[-2:]}, "
+              f"{len(got)} of {n_enc}", flush=True)
     if len(det) < n_det:
         # Which were lost tells a late match (the first ones) from a lost sample (any other).
         got = sorted((m.header.stamp.sec, m.header.stamp.nanosec) for m in det)
