@@ -18,12 +18,12 @@ usage: taskset -c 0 PYTHON benches/crops_vs_opencv.py [--json]
 
 import json
 import sys
-import time
 
 import cv2
 import numpy as np
 
 import kpe_node
+from python_package import best  # the same timing as the package bench (benches/)
 
 W, H, SIZE, N = 1920, 1080, 224, 32
 
@@ -48,16 +48,6 @@ def opencv(image, bxs, interpolation):
         out.append(cv2.warpAffine(image, m, (SIZE, SIZE), flags=flag | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_REPLICATE))
     return out
-
-
-def best(f, seconds=1.0):
-    f()
-    times, start = [], time.perf_counter()
-    while time.perf_counter() - start < seconds or len(times) < 5:
-        t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def main():

@@ -108,6 +108,18 @@ static bool wait_for(const char* what, double secs, const std::function<bool()>&
     return true;
 }
 
+// rmw_fastrtps_cpp's reliable profile for a writer or a reader: reliable, volatile, keep
+// last `depth`.
+template <class Qos>
+static Qos reliable_keep_last(Qos q, int32_t depth) {
+    q.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    q.durability().kind = VOLATILE_DURABILITY_QOS;
+    q.history().kind = KEEP_LAST_HISTORY_QOS;
+    q.history().depth = depth;
+    q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    return q;
+}
+
 static DomainParticipant* make_participant() {
     const char* dom = std::getenv("ROS_DOMAIN_ID");
     DomainParticipantQos pq;
@@ -145,12 +157,7 @@ static int run_frames(int argc, char** argv) {
     auto* enc_topic = dp->create_topic("rt/kpe/encodings", enc_t.get_type_name(), TOPIC_QOS_DEFAULT);
 
     // rmw_fastrtps_cpp's reliable default: reliable, volatile, keep last (here 100).
-    DataWriterQos wq = DATAWRITER_QOS_DEFAULT;
-    wq.reliability().kind = RELIABLE_RELIABILITY_QOS;
-    wq.durability().kind = VOLATILE_DURABILITY_QOS;
-    wq.history().kind = KEEP_LAST_HISTORY_QOS;
-    wq.history().depth = 100;
-    wq.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    DataWriterQos wq = reliable_keep_last(DATAWRITER_QOS_DEFAULT, 100);
     auto* pub = dp->create_publisher(PUBLISHER_QOS_DEFAULT);
     auto* info_w = pub->create_datawriter(info_topic, wq);
     auto* det_w = pub->create_datawriter(det_topic, wq);

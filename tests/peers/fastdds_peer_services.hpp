@@ -57,18 +57,8 @@ static Client make_client(DomainParticipant* dp, Publisher* pub, Subscriber* sub
     rep_t.register_type(dp);
     auto* rq = dp->create_topic("rq/kpe_encoder/" + c.service + "Request", req_t.get_type_name(), TOPIC_QOS_DEFAULT);
     auto* rr = dp->create_topic("rr/kpe_encoder/" + c.service + "Reply", rep_t.get_type_name(), TOPIC_QOS_DEFAULT);
-    DataWriterQos wq = DATAWRITER_QOS_DEFAULT;
-    wq.reliability().kind = RELIABLE_RELIABILITY_QOS;
-    wq.durability().kind = VOLATILE_DURABILITY_QOS;
-    wq.history().kind = KEEP_LAST_HISTORY_QOS;
-    wq.history().depth = 10;
-    wq.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
-    DataReaderQos rq_qos = DATAREADER_QOS_DEFAULT;
-    rq_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
-    rq_qos.durability().kind = VOLATILE_DURABILITY_QOS;
-    rq_qos.history().kind = KEEP_LAST_HISTORY_QOS;
-    rq_qos.history().depth = 100;
-    rq_qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    DataWriterQos wq = reliable_keep_last(DATAWRITER_QOS_DEFAULT, 10);
+    DataReaderQos rq_qos = reliable_keep_last(DATAREADER_QOS_DEFAULT, 100);
     Client cl;
     if (rq && rr) {
         cl.w = pub->create_datawriter(rq, wq);
