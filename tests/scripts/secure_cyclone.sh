@@ -50,7 +50,7 @@ for who in unsecured rogue; do
   wait $l
   kill -TERM $sniff; wait $sniff
   echo "$who $(cat "$DIR/sniff.$who.out")"
-  echo "$who: $(tail -1 "$DIR/$who.listen")"
+  echo "$who: $(grep -m1 "^received " "$DIR/$who.listen")"
 done
 # Nothing more is expected: the outsiders' listeners waited 12 s for an encoding of theirs.
 kill -INT $node
