@@ -154,11 +154,13 @@ fn replay_publishes_encodings_and_inputs_over_ros2() {
     let dir = common::temp_dir("ros2_replay");
     let (ok, out) = in_netns("replay_ros2.sh", &[("DIR", dir.to_str().expect("utf8"))]);
     assert!(ok, "{out}");
-    // The peer's count: every encoding and every republished input (camera infos too).
+    // The peer's count: every encoding and every republished input (camera infos too), each
+    // encoding checked in f64 against the camera info and detections of its stamp.
     assert!(
         out.contains("received 30 encodings, 30 detections, 30 camera infos"),
         "{out}"
     );
+    assert_rois_checked(&out, 360);
     assert!(
         out.contains(
             "ros2: 30 encodings published, 60 input messages republished, 0 not republished"

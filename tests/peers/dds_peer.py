@@ -10,7 +10,10 @@ usage:
   dds_peer.py simtime SECS     /clock at 10x wall time into a use_sim_time node; diagnostics follow
   dds_peer.py clock SECS LOG DONE  receive /clock until LOG's last log time or the replay's end
                                (the file DONE exists), print its count and rate
-  dds_peer.py listen E D SECS  count encodings and detections until E and D arrived or SECS passed
+  dds_peer.py listen E D SECS [--frames N | --inputs]   count encodings and detections until E
+                               and D arrived or SECS passed; check the encodings in f64 against
+                               `publish`'s first N frames, or against the inputs that came with
+                               them (a replay with --publish-inputs)
   dds_peer.py diag KEY SECS    print "KEY=value" from the first diagnostics holding KEY
   dds_peer.py publish_and_listen N RATE SECS OUTAGE_FILE   both, on one participant
   dds_peer.py load TOPIC BOXES RATE SECS   BOXES-box detections at RATE Hz for SECS s; replies
@@ -422,16 +425,20 @@ def latency(n, topic):
 def load(topic, boxes, rate, secs):
     """The load benchmark's peer: detections of `boxes` boxes at `rate` Hz for `secs` seconds
     (one message built up front, only its stamp changed, so the peer's own cost stays low),
-    each reply on `topic` matched to its send time by the header stamp. Prints one line."""
+    each reply on `topic` matched to its send time by the header stamp. Prints one line,
+    ending with the size of a reply (CDR bytes)."""
     from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
 
     import struct
     from types import SimpleNamespace as NS
 
+    reply_bytes = [0]
+
     def stamp_only(data, has_header=True, use_version_2=None):
         # The reply's header stamp, read straight from the CDR (after the 4-byte encapsulation
         # header; its second byte says the byte order), so decoding 1.6 MB replies in Python
         # does not become the benchmark's limit. Content is checked by the node tests.
+        reply_bytes[0] = len(data)
         sec, nsec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
         return NS(header=NS(stamp=NS(sec=sec, nanosec=nsec)))
 
@@ -474,7 +481,8 @@ def load(topic, boxes, rate, secs):
     lat.sort()
     q = lambda f: lat[min(len(lat) - 1, int(len(lat) * f))] if lat else float("nan")
     print(f"load {topic} boxes {boxes} rate {rate:g} sent {n} got {len(lat)} "
-          f"p50 {q(0.5):.0f} p99 {q(0.99):.0f} sent_at {n / sending:.1f}", flush=True)
+          f"p50 {q(0.5):.0f} p99 {q(0.99):.0f} sent_at {n / sending:.1f} bytes {reply_bytes[0]}",
+          flush=True)
 
 
 def clock(timeout, log_path, done_path):
@@ -569,10 +577,12 @@ def simtime(secs):
           f"rosout warning stamped {warned[0].stamp.sec}.{warned[0].stamp.nanosec:09d}", flush=True)
 
 
-def listen(n_enc, n_det, timeout, frames=None):
+def listen(n_enc, n_det, timeout, frames=None, inputs=False):
     """Counts what arrives. With `frames`, the encodings must be exactly those of frames
     0..frames-1 as `publish` sends them, once each, in stamp order, each checked in f64
-    (`frames` -1: of the first frames, as many as arrived)."""
+    (`frames` -1: of the first frames, as many as arrived). With `inputs` (a replay that
+    republishes its log), each encoding is checked in f64 against the camera info and the
+    detections of its stamp that came with it."""
     p = Peer()
     enc_r = p.reader("rt/kpe/encodings", T.RoiEncodingArray)
     det_r = p.reader("rt/detections", T.Detection2DArray)
@@ -626,6 +636,13 @@ def listen(n_enc, n_det, timeout, frames=None):
         assert stamps == wanted, f"not every frame, once, in order: missing frames {missing}"
         for i, (m, s) in enumerate(zip(enc, want)):
             checked += check_message(m, camera_info(s), detections(s, i), 4)
+        mostly_checked(checked, enc)
+    if inputs:
+        key = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)
+        infos, dets = {key(m): m for m in info}, {key(m): m for m in det}
+        for m in enc:
+            if key(m) in infos and key(m) in dets:
+                checked += check_message(m, infos[key(m)], dets[key(m)], 4)
         mostly_checked(checked, enc)
     rois = sum(len(m.rois) for m in enc)
     print(f"received {len(enc)} encodings, {len(det)} detections, {len(info)} camera infos; "
@@ -787,7 +804,8 @@ if __name__ == "__main__":
         clock(float(sys.argv[2]), sys.argv[3], sys.argv[4])
     elif mode == "listen":
         frames = int(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[5] == "--frames" else None
-        listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames)
+        inputs = sys.argv[5:6] == ["--inputs"]
+        listen(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), frames, inputs)
     elif mode == "latency":
         latency(int(sys.argv[2]), sys.argv[3])
     elif mode == "diag":

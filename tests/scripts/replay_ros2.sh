@@ -9,7 +9,7 @@ svc="kpe_test/replay_ros2/$$"
 # The listener's clock runs from "listening" through the shared-memory consumer's start (up to
 # 30 s under load), the 20 s delay and 6 s of playback, so it allows 150 s; it leaves as soon
 # as everything has arrived.
-timeout 200 "$PY" "$peers/dds_peer.py" listen 30 30 150 >"$DIR/peer.out" &
+timeout 200 "$PY" "$peers/dds_peer.py" listen 30 30 150 --inputs >"$DIR/peer.out" &
 peer=$!
 # Publishers start once the listener's readers exist (Python starts slowly under load).
 for _ in $(seq 1 300); do grep -q listening "$DIR/peer.out" 2>/dev/null && break; sleep 0.1; done
