@@ -74,7 +74,8 @@ fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
         .and_then(|n| n.parse::<u64>().ok())
         .unwrap_or_else(|| panic!("{all}"));
     assert!(peak_size < idle_size + 8 * 1024, "{all}");
-    // ... while every frame of the well-behaved peer was encoded and received.
+    // ... while every frame of the well-behaved peer was encoded and received, once each, in
+    // order, its ROIs checked in f64 (20 a frame).
     assert!(
         all.contains("kpe_node: 60 frames in, 60 encoded, 60 published"),
         "{all}"
@@ -83,6 +84,8 @@ fn hostile_data_frag_cannot_make_the_node_reserve_memory() {
         all.contains("received 60 encodings, 60 detections"),
         "{all}"
     );
+    let checked = common::number_after(&all, " camera infos; ");
+    assert!(checked >= 1080, "{all}");
 }
 
 #[test]

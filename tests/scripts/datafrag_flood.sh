@@ -14,7 +14,7 @@ log=$(mktemp -d)
 # checked here is what the DDS stack reserves, not the allocator's arenas.
 MALLOC_ARENA_MAX=1 "$KPE" run --ros-args -p qos.input:=reliable >"$log/node.out" 2>"$log/node.err" &
 node=$!
-timeout 120 "$PY" "$peers/dds_peer.py" listen 60 60 60 >"$log/listen.out" &
+timeout 120 "$PY" "$peers/dds_peer.py" listen 60 60 60 --frames 60 >"$log/listen.out" &
 listen=$!
 for _ in $(seq 1 300); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
 sleep 2
