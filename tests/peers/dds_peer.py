@@ -205,18 +205,23 @@ class Peer:
         for r in readers:
             wait_until("kpe_node's publishers", lambda r=r: has_match(r, "publications"))
 
-    def call(self, service, req_type, resp_type, request, timeout=10.0):
+    def call(self, service, req_type, resp_type, request, timeout=10.0, patience=2.0):
+        """One call of an idempotent request (a get, or a set of the same values), sent again
+        every `patience` s until answered: our reader matching the node's reply writer does
+        not mean that writer has matched our reader yet, and a reply written before then is
+        lost to us. The endpoints are this call's, so a late second answer goes with them."""
         w = DataWriter(self.dp, Topic(self.dp, f"rq/{NODE}/{service}Request", req_type), qos=SERVICE)
         r = DataReader(self.dp, Topic(self.dp, f"rr/{NODE}/{service}Reply", resp_type), qos=SERVICE)
         wait_until(f"{service} server", lambda: w.get_matched_subscriptions() and r.get_matched_publications())
-        time.sleep(0.2)
-        w.write(request)
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            got = r.take()
-            if got:
-                return got[0]
-            time.sleep(0.02)
+            w.write(request)
+            due = min(end, time.monotonic() + patience)
+            while time.monotonic() < due:
+                got = r.take()
+                if got:
+                    return got[0]
+                time.sleep(0.02)
         sys.exit(f"no reply from {service}")
 
 
@@ -297,6 +302,19 @@ def check(n):
     diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
     p.wait_matched(enc_r, diag_r)
 
+    # No parameter set applied yet: declaring the parameters at start-up is not one.
+    def sets_applied():
+        for a in valid(diag_r.take(N=100)):
+            for st in a.status:
+                v = {kv.key: kv.value for kv in st.values}
+                if "parameter sets applied" in v:
+                    return v["parameter sets applied"]
+        return None
+
+    before = []
+    wait_until("diagnostics", lambda: before.append(sets_applied()) or before[-1] is not None, 30)
+    assert before[-1] == "0", f"parameter sets applied before any set: {before[-1]}"
+
     # Parameters: list, get, a refused set (out of range), a refused set (start-up only), a good set.
     names = p.call("list_parameters", T.ListParametersRequest, T.ListParametersResponse, T.ListParametersRequest()).result.names
     assert "num_frequencies" in names and "topics.output" in names, names
@@ -316,15 +334,7 @@ def check(n):
     got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies"]))
     assert got.values[0].integer_value == 3, got
     # Applied between frames, at the node's next tick, which its diagnostics then count.
-    def applied():
-        for a in valid(diag_r.take(N=100)):
-            for st in a.status:
-                v = {kv.key: kv.value for kv in st.values}
-                if int(v.get("parameter sets applied", "0")) >= 1:
-                    return True
-        return False
-
-    wait_until("diagnostics counting the parameter set applied", applied, 30)
+    wait_until("diagnostics counting the parameter set applied", lambda: sets_applied() == "1", 30)
 
     infos, dets = {}, {}
     for i in range(n):

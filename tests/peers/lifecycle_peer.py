@@ -25,6 +25,21 @@ SERVICE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.K
               Policy.DataRepresentation(use_cdrv0_representation=True))
 
 
+# Per service a request that changes nothing: its answer shows the reply path works.
+PROBES = {
+    "get_state": {}, "get_available_states": {}, "get_available_transitions": {},
+    "get_transition_graph": {},
+    # activate from unconfigured: refused, and the node stays unconfigured.
+    "change_state": {"transition": lambda: T.Transition(id=3, label="activate")},
+    "list_parameters": {}, "get_parameters": {"names": ["num_frequencies"]},
+    "describe_parameters": {"names": ["num_frequencies"]},
+    "get_parameter_types": {"names": ["num_frequencies"]},
+    # a parameter the node does not have: refused, nothing set.
+    "set_parameters": {"parameters": lambda: [T.Parameter(name="no.such")]},
+    "set_parameters_atomically": {"parameters": lambda: [T.Parameter(name="no.such")]},
+}
+
+
 class Services:
     """One writer and reader per service, kept for the whole run, as an rcl client is."""
 
@@ -38,20 +53,51 @@ class Services:
             self.ends[name] = (w, r)
         for name, (w, r) in self.ends.items():
             wait_until(f"{name} server", lambda w=w, r=r: w.get_matched_subscriptions() and r.get_matched_publications())
-        time.sleep(0.3)
+        for name in self.ends:
+            self.probe(name)
 
-    def call(self, name, **fields):
+    def send(self, name, **fields):
         req_t, _ = self.types[name]
-        w, r = self.ends[name]
         self.seq += 1
         if self.header:
             fields.update(guid=[1, 2, 3, 4, 5, 6, 7, self.seq % 256], seq_high=0, seq_low=self.seq)
-        w.write(req_t(**fields))
+        self.ends[name][0].write(req_t(**fields))
+
+    def probe(self, name, patience=2.0, timeout=60):
+        """Sends the service's harmless request until one is answered. Our reader matching the
+        node's reply writer does not mean that writer has matched our reader yet, and a reply
+        written before then is lost to us; the first real call goes out once a probe came back."""
+        r = self.ends[name][1]
+        fields = {k: v() if callable(v) else v for k, v in PROBES[name].items()}
+        sent, end = 0, time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.send(name, **fields)
+            sent += 1
+            due = time.monotonic() + patience
+            while time.monotonic() < due:
+                got = len(r.take())
+                if got:
+                    # Answers to the earlier probes, if they come, are taken here, not by the
+                    # calls that follow (with the header layout those are told apart anyway).
+                    late = time.monotonic() + (patience if sent > got and not self.header else 0)
+                    while sent > got and time.monotonic() < late:
+                        got += len(r.take())
+                        time.sleep(0.02)
+                    return
+                time.sleep(0.02)
+        sys.exit(f"{name}: no probe answered in {timeout:.0f} s")
+
+    def call(self, name, **fields):
+        r = self.ends[name][1]
+        self.send(name, **fields)
         end = time.monotonic() + 10
         while time.monotonic() < end:
             for reply in r.take():
                 if self.header:
-                    # The echoed header says which request this answers.
+                    # The echoed header says which request this answers: an earlier probe's
+                    # answer is passed over.
+                    if reply.seq_low < self.seq:
+                        continue
                     assert list(reply.guid)[7] == self.seq % 256 and reply.seq_low == self.seq, reply
                 return reply
             time.sleep(0.02)

@@ -514,6 +514,12 @@ async fn run_async(params: Parameters, ros: &RosArgs, managed: bool) -> Result<(
     }
     let options = parameter_options(&params, &topics, &slot);
     let mut graph = RosGraph::new(ros, NODE_NAME, options)?;
+    // The parameter store ran the set action once for each declared parameter as it made
+    // them: the start-up values, already `current`, not a set to apply (diagnostics counted
+    // them as one applied at the first tick).
+    if let Ok(mut s) = slot.lock() {
+        s.pending = None;
+    }
     let shell = Shell {
         slot,
         topics,
