@@ -295,14 +295,17 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
 }
 
 #[test]
-#[ignore = "intermittent: in 1 of 3 runs the Cyclone listener got nothing after recovery while the node and the recorder did (issue 34); run with --ignored"]
+#[ignore = "intermittent (issue 34, docs/reliability.md): in about 1 of 6 runs the secured listener misses the first frames, which the node's encodings writer sent before it had matched the listener; run with --ignored"]
 fn secured_link_down_past_the_peers_lease_recovers() {
     // As above, but down for 15 s: past the Cyclone peers' 10 s lease, so the node expires
     // both while they (holding the node's 50 s lease) keep their sessions. RustDDS patch
     // 0014 keeps an expired participant's session until it is back: before it no frame
     // ever came after the outage. A second kpe_node process (`record`, its own enclave)
     // records the node's encodings through the same outage (node to node: neither lease
-    // expires) and must hold every one the listener took.
+    // expires) and must hold every one the listener took. A parked participant comes back
+    // with its next periodic announcement (Cyclone: every 8 s), so the stream runs 17.5 s
+    // past the outage: with 7.5 s, a listener that announced itself just before recovery
+    // came back after the last frame (a Cyclone trace of a failing run, 2026-12-25).
     let py10 = common::cyclone_010_python();
     let peers_py = common::python();
     let dir = common::temp_dir("security_link_down_15_s");
@@ -312,7 +315,7 @@ fn secured_link_down_past_the_peers_lease_recovers() {
         &[
             ("SECURE", "1"),
             ("OUTAGE", "15"),
-            ("FRAMES", "300"),
+            ("FRAMES", "400"),
             ("RECORD", "1"),
             ("PY", py10.as_str()),
             ("PEERS_PY", peers_py.to_str().expect("utf8")),
