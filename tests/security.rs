@@ -317,6 +317,10 @@ fn secured_link_down_past_the_peers_lease_recovers() {
             ("OUTAGE", "15"),
             ("FRAMES", "400"),
             ("RECORD", "1"),
+            ("WARM_UP", "1"),
+            // The 150 frames of the outage come in a burst after it: the output history
+            // holds them until both subscribers have them.
+            ("OUTPUT_DEPTH", "200"),
             ("PY", py10.as_str()),
             ("PEERS_PY", peers_py.to_str().expect("utf8")),
             ("DIR", dir.to_str().expect("utf8")),
@@ -333,8 +337,15 @@ fn secured_link_down_past_the_peers_lease_recovers() {
     );
     let common::Outage { before, after, .. } = common::outage_arrivals(&all);
     assert!(before >= 50 && after >= 50, "{all}");
+    // The recorder holds every frame the listener took, from its own first frame on, which
+    // is one of the stream's first (frames before it are not owed to a subscription that
+    // matched late).
     assert!(
-        all.contains("all ") && all.contains(" the listener took among them"),
+        all.contains(" the listener took from it on among them"),
+        "{all}"
+    );
+    assert!(
+        common::number_after(&all, "once each, from frame ") < 20,
         "{all}"
     );
 }

@@ -367,10 +367,37 @@ def check(n):
     print(f"ok {n} frames, {checked} ROIs against f64; parameters and diagnostics checked", flush=True)
 
 
+WARM_UP_FROM = -10**5  # warm-up frames: stamped before any frame of the stream, increasing
+
+
+def warm_up(p, heard_log, timeout=90):
+    """Until the listener has taken an encoding (its arrival log, `heard_log`, has a line):
+    a warm-up frame every 0.2 s. A listener that sees the node's encodings writer matched on
+    its side may not be matched on the writer's yet (with security, until the endpoints'
+    keys are exchanged), and frames sent before then are not owed to it. The stream's first
+    frame goes out once an encoding came back. Returns how many were sent."""
+    end, j = time.monotonic() + timeout, 0
+    while time.monotonic() < end:
+        i = WARM_UP_FROM + j
+        p.info_w.write(camera_info(stamp_of(i)))
+        p.det_w.write(detections(stamp_of(i), i))
+        j += 1
+        due = time.monotonic() + 0.2
+        while time.monotonic() < due:
+            if os.path.exists(heard_log) and os.path.getsize(heard_log) > 0:
+                return j
+            time.sleep(0.01)
+    sys.exit(f"warm-up: no encoding came back in {timeout} s")
+
+
 def publish(n, rate, first=0, p=None):
     p = p or Peer()
     p.wait_matched()
-    time.sleep(0.3)
+    if os.environ.get("KPE_WARM_UP"):
+        # KPE_WARM_UP: the listener's arrival log (tests/scripts/link_down.sh).
+        print(f"warm-up: {warm_up(p, os.environ['KPE_WARM_UP'])} frames", flush=True)
+    else:
+        time.sleep(0.3)
     # KPE_PEER_ORDER=detections-first: each frame's detections, then 50 ms later its camera
     # info (as two DDS topics may arrive in either order).
     info_last = os.environ.get("KPE_PEER_ORDER") == "detections-first"
@@ -691,8 +718,9 @@ def index_of(stamp):
 
 
 def arrivals(secs, outage_file, p=None, ready=None):
-    """Through a link outage (tests/scripts/link_down.sh): takes encodings for `secs`,
-    each checked in f64, none twice, in stamp order; then reads the outage's monotonic
+    """Through a link outage (tests/scripts/link_down.sh): takes encodings for `secs`
+    (the publisher's warm-up frames, numbered below 0, only go to the arrival log), each
+    checked in f64, none twice, in stamp order; then reads the outage's monotonic
     start and end from `outage_file` and prints how many frames came before, during and
     after it, how soon after recovery the first one came, and the node's count of inputs
     lost in transit from its latest diagnostics."""
@@ -717,7 +745,7 @@ def arrivals(secs, outage_file, p=None, ready=None):
         if arrived_log and new:
             arrived_log.write("".join(f"{i} {t}\n" for i, t, _ in new))
             arrived_log.flush()
-        got += new
+        got += [a for a in new if a[0] >= 0]  # not the publisher's warm-up frames
         for a in valid(diag_r.take(N=100)):
             for st in a.status:
                 lost = {kv.key: kv.value for kv in st.values}.get("input messages lost in transit", lost)

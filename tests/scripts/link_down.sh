@@ -17,16 +17,21 @@
 #   new handshake and the node authenticates them again.
 # - RECORD=1: a second kpe_node process, `record` (its own enclave when secured), records
 #   the node's encodings through the same outage; it must hold every encoding the listener
-#   took (record_covers.py, run with PEERS_PY, a Python with mcap-ros2-support).
-# Env: KPE, PY; SECURE, OUTAGE, FRAMES, RECORD, PEERS_PY, DIR (logs and keystore; a new
-# folder if unset).
+#   took from its own first recorded frame on (record_covers.py, run with PEERS_PY, a Python
+#   with mcap-ros2-support).
+# - WARM_UP=1: the publisher sends warm-up frames (stamped before the stream, not counted in
+#   it) until the listener has taken an encoding, then the stream: a secured listener can
+#   see the node's encodings writer before that writer has matched it, and the stream's
+#   first frames would then not be owed to it. The node's frame counts include them.
+# Env: KPE, PY; SECURE, OUTAGE, FRAMES, RECORD, WARM_UP, OUTPUT_DEPTH, PEERS_PY, DIR (logs and
+# keystore; a new folder if unset).
 # Run inside netns.sh.
 set -u
 here="$(dirname "$0")"
 peers="$here/../peers"
 . "$here/wait_for.sh"
 log=${DIR:-$(mktemp -d)}
-secure=${SECURE:-0} record=${RECORD:-0}
+secure=${SECURE:-0} record=${RECORD:-0} warm=${WARM_UP:-0}
 outage=${OUTAGE:-5} frames=${FRAMES:-150}
 node_args=(run)
 if [ "$secure" = 1 ]; then
@@ -34,6 +39,13 @@ if [ "$secure" = 1 ]; then
     bash "$here/make_keystore.sh" "$log/ks" /kpe_encoder /peer_pub /peer_listen /kpe_record || exit 1
     export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$log/ks"
     node_args=(run --ros-args -p qos.input:=reliable)
+fi
+# OUTPUT_DEPTH: the node's output history (qos.output_depth, default 30). Reliable inputs
+# bring the outage's frames in a burst after it; a history shorter than that burst replaces
+# frames before slower subscribers have them (counted as replaced unacknowledged).
+if [ -n "${OUTPUT_DEPTH:-}" ]; then
+    [ "$secure" = 1 ] || node_args+=(--ros-args)
+    node_args+=(-p "qos.output_depth:=$OUTPUT_DEPTH")
 fi
 # Runs a peer's command, in its enclave when secured.
 peer() {
@@ -56,7 +68,7 @@ if [ "$record" = 1 ]; then
     rec=$!
 fi
 # Secured peers spend a few seconds on the handshakes before the first frame.
-listen_s=$((frames / 10 + 13 + 7 * secure))
+listen_s=$((frames / 10 + 13 + 7 * secure + 10 * warm))
 export KPE_SENT_LOG="$log/sent"
 peer peer_listen env KPE_ARRIVED_LOG="$log/arrived" timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" arrivals $listen_s "$log/outage" >"$log/listen.out" 2>&1 &
 listen=$!
@@ -64,7 +76,9 @@ listen=$!
 for _ in $(seq 1 600); do grep -q listening "$log/listen.out" 2>/dev/null && break; sleep 0.1; done
 grep -q listening "$log/listen.out" || { echo "the listener never matched the node's encodings writer"; cat "$log/listen.out"; kill -INT $node ${rec:-} 2>/dev/null; exit 1; }
 # The publisher starts once the node's readers have matched (after any handshake).
-peer peer_pub env KPE_PEER_READERS=1 timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
+warm_up=()
+[ "$warm" = 1 ] && warm_up=(KPE_WARM_UP="$log/arrived")
+peer peer_pub env KPE_PEER_READERS=1 "${warm_up[@]}" timeout $((listen_s + 45)) "$PY" "$peers/dds_peer.py" publish "$frames" 10 >"$log/pub.out" 2>&1 &
 pub=$!
 # The link goes down once 75 frames are out (7.5 s of the stream, after any handshake).
 sent() { [ -f "$KPE_SENT_LOG" ] && wc -l <"$KPE_SENT_LOG" || echo 0; }
