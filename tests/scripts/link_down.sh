@@ -40,9 +40,10 @@ if [ "$secure" = 1 ]; then
     export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$log/ks"
     node_args=(run --ros-args -p qos.input:=reliable)
 fi
-# OUTPUT_DEPTH: the node's output history (qos.output_depth, default 30). Reliable inputs
-# bring the outage's frames in a burst after it; a history shorter than that burst replaces
-# frames before slower subscribers have them (counted as replaced unacknowledged).
+# OUTPUT_DEPTH: the node's output history (qos.output_depth, default 30), and the recorder's
+# subscription history (qos.input_depth). Reliable inputs bring the outage's frames in a
+# burst after it; a history shorter than that burst replaces frames before slower
+# subscribers have them (the node counts those it replaced unacknowledged).
 if [ -n "${OUTPUT_DEPTH:-}" ]; then
     [ "$secure" = 1 ] || node_args+=(--ros-args)
     node_args+=(-p "qos.output_depth:=$OUTPUT_DEPTH")
@@ -64,6 +65,8 @@ nft add chain inet kpe_down in '{ type filter hook input priority 0; }' || exit 
 node=$!
 if [ "$record" = 1 ]; then
     rec_args=(record --out "$log/rec.mcap" --ros-args -p qos.input:=reliable)
+    # The burst after the outage reaches the recorder too: its subscriptions keep as many.
+    [ -n "${OUTPUT_DEPTH:-}" ] && rec_args+=(-p "qos.input_depth:=$OUTPUT_DEPTH")
     ROS_SECURITY_ENCLAVE_OVERRIDE=/kpe_record "$KPE" "${rec_args[@]}" >"$log/rec.out" 2>"$log/rec.err" &
     rec=$!
 fi

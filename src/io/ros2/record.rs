@@ -15,7 +15,7 @@ use ros2_client::NodeOptions;
 use super::middleware::Subscription;
 use serde::{Serialize, de::DeserializeOwned};
 
-use super::graph::{GraphError, RELIABLE_10, RosGraph, SENSOR_DATA};
+use super::graph::{GraphError, RosGraph, SENSOR_DATA, input_qos};
 use super::runtime::{Shutdown, block_on};
 use crate::config::{Parameters, QosInput, RosArgs};
 use crate::io::mcap::{QosProfile, Ros2McapWriter, WriterError, WriterOptions};
@@ -161,13 +161,20 @@ fn subscribe(
     subs: &mut Subs,
     (idx, topic, ty): (usize, &str, &str),
     in_reliable: bool,
+    depth: u32,
 ) -> Result<u16, RecordError> {
     let input = INPUTS.iter().any(|row| row.type_name == ty);
-    // Inputs as the node takes them; outputs reliable, as the node offers them.
+    // Inputs as the node takes them; outputs reliable, as the node offers them. A reliable
+    // subscription keeps `qos.input_depth` samples: after an outage with reliable inputs the
+    // node publishes the frames it missed in one burst, and a history shorter than that
+    // drops some, uncounted, before they are written.
     let (qos, offered) = if input && !in_reliable {
         (SENSOR_DATA, QosProfile::SENSOR_DATA)
     } else {
-        (RELIABLE_10, QosProfile::RELIABLE_10)
+        (
+            input_qos(QosInput::Reliable, depth),
+            QosProfile::RELIABLE_10,
+        )
     };
     let channel = writer.add_channel(topic, ty, offered)?;
     match ty {
@@ -221,6 +228,7 @@ async fn record_async(
             &mut subs,
             (idx, t, ty),
             in_reliable,
+            params.qos_input_depth,
         )?;
         channels.push(ch);
     }
