@@ -213,16 +213,25 @@ class Peer:
         w = DataWriter(self.dp, Topic(self.dp, f"rq/{NODE}/{service}Request", req_type), qos=SERVICE)
         r = DataReader(self.dp, Topic(self.dp, f"rr/{NODE}/{service}Reply", resp_type), qos=SERVICE)
         wait_until(f"{service} server", lambda: w.get_matched_subscriptions() and r.get_matched_publications())
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            w.write(request)
-            due = min(end, time.monotonic() + patience)
-            while time.monotonic() < due:
-                got = r.take()
-                if got:
-                    return got[0]
-                time.sleep(0.02)
-        sys.exit(f"no reply from {service}")
+        got, _ = ask_until_answered(lambda: w.write(request), r.take, service, patience, timeout)
+        return got[0]
+
+
+def ask_until_answered(send, take, what, patience=2.0, timeout=10.0):
+    """`send()` again every `patience` s until `take()` gives replies: those replies and how
+    many requests went out (a reply written before the node's reply writer matched our
+    reader is lost to us, so the request is sent again)."""
+    end, sent = time.monotonic() + timeout, 0
+    while time.monotonic() < end:
+        send()
+        sent += 1
+        due = min(end, time.monotonic() + patience)
+        while time.monotonic() < due:
+            got = take()
+            if got:
+                return got, sent
+            time.sleep(0.02)
+    sys.exit(f"no reply from {what} in {timeout:.0f} s")
 
 
 def valid(samples):

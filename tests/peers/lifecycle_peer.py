@@ -19,7 +19,7 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 import dds_types as T
-from dds_peer import KEEP_ALL, NODE, Peer, camera_info, check_frames, detections, stamp_of, valid, wait_until
+from dds_peer import KEEP_ALL, NODE, Peer, ask_until_answered, camera_info, check_frames, detections, stamp_of, valid, wait_until
 
 SERVICE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10),
               Policy.DataRepresentation(use_cdrv0_representation=True))
@@ -69,23 +69,13 @@ class Services:
         written before then is lost to us; the first real call goes out once a probe came back."""
         r = self.ends[name][1]
         fields = {k: v() if callable(v) else v for k, v in PROBES[name].items()}
-        sent, end = 0, time.monotonic() + timeout
-        while time.monotonic() < end:
-            self.send(name, **fields)
-            sent += 1
-            due = time.monotonic() + patience
-            while time.monotonic() < due:
-                got = len(r.take())
-                if got:
-                    # Answers to the earlier probes, if they come, are taken here, not by the
-                    # calls that follow (with the header layout those are told apart anyway).
-                    late = time.monotonic() + (patience if sent > got and not self.header else 0)
-                    while sent > got and time.monotonic() < late:
-                        got += len(r.take())
-                        time.sleep(0.02)
-                    return
-                time.sleep(0.02)
-        sys.exit(f"{name}: no probe answered in {timeout:.0f} s")
+        got, sent = ask_until_answered(lambda: self.send(name, **fields), r.take, f"{name} (probe)", patience, timeout)
+        # Answers to the earlier probes, if they come, are taken here, not by the calls that
+        # follow (with the header layout those are told apart anyway).
+        answered, late = len(got), time.monotonic() + patience
+        while not self.header and answered < sent and time.monotonic() < late:
+            answered += len(r.take())
+            time.sleep(0.02)
 
     def call(self, name, **fields):
         r = self.ends[name][1]
