@@ -53,17 +53,25 @@ pub fn run(from: &str, to: &str, reply: &Reply, ros: &RosArgs) -> Result<(), Nod
             graph.subscription(from, Detection2DArray::TYPE_NAME, RELIABLE_10)?;
         let publisher: Publisher<RawCdr> =
             graph.publisher(to, RoiEncodingArray::TYPE_NAME, RELIABLE_10)?;
-        let canned = canned_reply(reply.rois, reply.dense);
+        let mut canned = canned_reply(reply.rois, reply.dense);
+        // The reply's CDR, written again only when the frame id changes: per message only
+        // the stamp is patched in, as the node writes its CDR once per frame without serde.
         let mut cdr = Vec::new();
+        let mut cdr_frame_id = None;
         let mut stream = std::pin::pin!(sub.async_stream());
         let mut shutdown = Shutdown::on_signals()?;
         loop {
             tokio::select! {
                 Some(r) = stream.next() => {
                     if let Ok((m, _)) = r {
-                        let mut reply = canned.clone();
-                        reply.header = m.header;
-                        if kpe_node::msgs::encode_into(&reply, &mut cdr).is_ok() {
+                        if cdr_frame_id.as_ref() != Some(&m.header.frame_id) {
+                            canned.header.frame_id = m.header.frame_id.clone();
+                            if kpe_node::msgs::encode_into(&canned, &mut cdr).is_err() {
+                                continue;
+                            }
+                            cdr_frame_id = Some(m.header.frame_id.clone());
+                        }
+                        if stamp_into(&mut cdr, m.header.stamp.sec, m.header.stamp.nanosec) {
                             let _ = publisher.publish(RawCdr::from_encapsulated(&cdr));
                         }
                     }
@@ -72,4 +80,35 @@ pub fn run(from: &str, to: &str, reply: &Reply, ros: &RosArgs) -> Result<(), Nod
             }
         }
     })
+}
+
+/// Writes a header stamp into a CDR message that begins with its header (after the 4-byte
+/// encapsulation, little-endian: `sec` then `nanosec`). False if the buffer is too short.
+fn stamp_into(cdr: &mut [u8], sec: i32, nanosec: u32) -> bool {
+    match cdr.get_mut(4..12) {
+        Some(s) => {
+            s[..4].copy_from_slice(&sec.to_le_bytes());
+            s[4..].copy_from_slice(&nanosec.to_le_bytes());
+            true
+        }
+        None => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_patched_stamp_is_what_serde_writes_for_it() {
+        let mut reply = canned_reply(3, (2, 2));
+        reply.header.frame_id = "camera".into();
+        let mut cdr = Vec::new();
+        kpe_node::msgs::encode_into(&reply, &mut cdr).expect("encode");
+        assert!(stamp_into(&mut cdr, 1_700_000_123, 456_789));
+        reply.header.stamp.sec = 1_700_000_123;
+        reply.header.stamp.nanosec = 456_789;
+        assert_eq!(cdr, kpe_node::msgs::encode(&reply).expect("encode"));
+        assert!(!stamp_into(&mut [0u8; 11], 1, 2));
+    }
 }

@@ -428,7 +428,10 @@ impl CdrWriter<'_> {
     }
     fn f32s(&mut self, v: &[f32]) {
         self.u32(v.len() as u32);
-        self.buf.reserve(4 * v.len());
+        // On a little-endian machine a float's bytes are already CDR's: one copy.
+        #[cfg(target_endian = "little")]
+        self.buf.extend_from_slice(bytemuck::cast_slice(v));
+        #[cfg(not(target_endian = "little"))]
         for x in v {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }

@@ -497,6 +497,19 @@ def load(topic, boxes, rate, secs):
     p.info_w.write(camera_info(T.Time(sec=base // 10**9, nanosec=base % 10**9)))
     time.sleep(0.5)
     msg = detections(T.Time(sec=0, nanosec=0), 0, boxes)
+    # Serialised once: each write patches the header stamp (right after the 4-byte
+    # encapsulation header) into the cached bytes, so serialising 100 boxes in Python for
+    # every frame does not become the benchmark's limit either.
+    cdr = {}
+
+    def cached(use_version_2=None):
+        if "b" not in cdr:
+            cdr["b"] = bytearray(type(msg).serialize(msg, use_version_2=use_version_2))
+        struct.pack_into("<iI" if cdr["b"][1] & 1 else ">iI", cdr["b"], 4,
+                         msg.header.stamp.sec, msg.header.stamp.nanosec)
+        return bytes(cdr["b"])
+
+    msg.serialize = cached
     ws = WaitSet(p.dp)
     ws.attach(ReadCondition(r, SampleState.Any | ViewState.Any | InstanceState.Any))
     sent, lat = {}, []

@@ -16,11 +16,23 @@ impl RawCdr {
 }
 
 impl Serialize for RawCdr {
-    // A CDR tuple is its elements back to back, and a u8 needs no alignment, so the bytes
-    // come out unchanged. (CDR alignment is relative to the body start, where ours began.)
+    // Little-endian u64 words, then the last bytes one by one: the same bytes as a tuple of
+    // u8, in an eighth of the serializer calls (with one call a byte, serialising 1.7 MB
+    // replies took 26 % of the node's time under load). Valid because the body is the
+    // serializer's whole stream, so each word falls on a multiple of 8 (no padding), and
+    // the serializer is little-endian, as the body's own encapsulation header says (RustDDS's
+    // CDR adapter and `msgs::encode` both are). serde has no call for raw bytes: CDR's
+    // `serialize_bytes` writes a length first.
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut t = s.serialize_tuple(self.0.len())?;
-        for b in &self.0 {
+        let words = self.0.chunks_exact(8);
+        let tail = words.remainder();
+        let mut t = s.serialize_tuple(words.len() + tail.len())?;
+        for w in words {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(w);
+            t.serialize_element(&u64::from_le_bytes(word))?;
+        }
+        for b in tail {
             t.serialize_element(b)?;
         }
         t.end()
@@ -45,5 +57,19 @@ mod tests {
         let raw = RawCdr::from_encapsulated(&full);
         let again = msgs::encode(&raw).expect("encode raw");
         assert_eq!(again, full);
+    }
+
+    #[test]
+    fn any_bytes_come_out_unchanged_through_the_dds_writers_adapter() {
+        use ros2_client::dds::rustdds::{CDRSerializerAdapter, no_key::SerializerAdapter};
+        // Every length around the word size, bytes that differ in each position.
+        for len in 0..40usize {
+            let body: Vec<u8> = (0..len).map(|i| (i * 37 + len) as u8).collect();
+            let raw = RawCdr(body.clone());
+            let dds = CDRSerializerAdapter::<RawCdr>::to_bytes(&raw).expect("serialise");
+            assert_eq!(&dds[..], &body[..], "length {len}");
+            let ours = msgs::encode(&raw).expect("encode");
+            assert_eq!(&ours[4..], &body[..], "length {len}");
+        }
     }
 }
