@@ -54,22 +54,21 @@ pub fn run(from: &str, to: &str, reply: &Reply, ros: &RosArgs) -> Result<(), Nod
         let publisher: Publisher<RawCdr> =
             graph.publisher(to, RoiEncodingArray::TYPE_NAME, RELIABLE_10)?;
         let mut canned = canned_reply(reply.rois, reply.dense);
-        // The reply's CDR, written again only when the frame id changes: per message only
-        // the stamp is patched in, as the node writes its CDR once per frame without serde.
+        // The reply's CDR (of `canned`), written again only when the frame id changes: per
+        // message only the stamp is patched in, as the node writes its CDR without serde.
         let mut cdr = Vec::new();
-        let mut cdr_frame_id = None;
         let mut stream = std::pin::pin!(sub.async_stream());
         let mut shutdown = Shutdown::on_signals()?;
         loop {
             tokio::select! {
                 Some(r) = stream.next() => {
                     if let Ok((m, _)) = r {
-                        if cdr_frame_id.as_ref() != Some(&m.header.frame_id) {
-                            canned.header.frame_id = m.header.frame_id.clone();
+                        if cdr.is_empty() || canned.header.frame_id != m.header.frame_id {
+                            canned.header.frame_id = m.header.frame_id;
                             if kpe_node::msgs::encode_into(&canned, &mut cdr).is_err() {
+                                cdr.clear();
                                 continue;
                             }
-                            cdr_frame_id = Some(m.header.frame_id.clone());
                         }
                         if stamp_into(&mut cdr, m.header.stamp.sec, m.header.stamp.nanosec) {
                             let _ = publisher.publish(RawCdr::from_encapsulated(&cdr));
