@@ -295,7 +295,6 @@ fn secured_link_down_for_5_s_repairs_every_frame() {
 }
 
 #[test]
-#[ignore = "intermittent (issue 34, docs/reliability.md): in about 1 of 6 runs the secured listener misses the first frames, which the node's encodings writer sent before it had matched the listener; run with --ignored"]
 fn secured_link_down_past_the_peers_lease_recovers() {
     // As above, but down for 15 s: past the Cyclone peers' 10 s lease, so the node expires
     // both while they (holding the node's 50 s lease) keep their sessions. RustDDS patch
