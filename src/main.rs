@@ -94,6 +94,11 @@ struct CompressionArgs {
     /// Compression level: zstd 1..=22, lz4 1..=16; 0 (the default) is rosbag2's (zstd 1).
     #[arg(long, default_value_t = 0)]
     compression_level: u32,
+    /// Threads compressing full chunks (replay; record compresses as it writes). The file is
+    /// the same bytes for any number; 0 compresses on the writing thread. Default: one per
+    /// core, at most 4.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=64))]
+    compression_workers: Option<u16>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -121,6 +126,9 @@ impl CompressionArgs {
             compression,
             level: self.compression_level,
             chunk_size: None,
+            workers: self
+                .compression_workers
+                .map_or_else(kpe_node::io::mcap::default_workers, usize::from),
         })
     }
 }

@@ -655,6 +655,67 @@ fn compression_options_change_only_the_chunks() {
 }
 
 #[test]
+fn compression_workers_do_not_change_a_byte() {
+    // 400 frames of 30 boxes: about 15 MB out, so many 1 MiB chunks are in flight at once.
+    let dir = common::temp_dir("replay_workers");
+    let inp = dir.join("in.mcap");
+    let (code, _, err) = kpe(&[
+        "synth",
+        "--out",
+        s(&inp),
+        "--frames",
+        "400",
+        "--boxes",
+        "30",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for compression in ["zstd", "lz4", "none"] {
+        let mut files = Vec::new();
+        // 0: compressed on the writer's thread as the messages come, as before the pool.
+        for workers in ["0", "1", "2", "4"] {
+            let out = dir.join(format!("{compression}_{workers}.mcap"));
+            let (code, stdout, err) = kpe(&[
+                "replay",
+                s(&inp),
+                "--out",
+                s(&out),
+                "--compression",
+                compression,
+                "--compression-workers",
+                workers,
+            ]);
+            assert_eq!(code, 0, "{compression} {workers}: {stdout}{err}");
+            files.push((workers, std::fs::read(&out).expect("read")));
+        }
+        let (_, first) = &files[0];
+        for (workers, bytes) in &files[1..] {
+            assert!(
+                bytes == first,
+                "{compression}: {workers} workers give {} bytes, none give {}",
+                bytes.len(),
+                first.len()
+            );
+        }
+        let chunks = mcap::Summary::read(first)
+            .expect("summary")
+            .expect("a summary")
+            .chunk_indexes
+            .len();
+        assert!(chunks >= 8, "{compression}: {chunks} chunks");
+    }
+    let (code, _, err) = kpe(&[
+        "replay",
+        s(&inp),
+        "--out",
+        s(&dir.join("x.mcap")),
+        "--compression-workers",
+        "65",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--compression-workers"), "{err}");
+}
+
+#[test]
 fn a_log_without_the_detections_topic_is_one_line_listing_its_topics_and_exit_1() {
     let dir = common::temp_dir("replay_no_detections");
     let inp = dir.join("in.mcap");

@@ -87,6 +87,12 @@ struct Report {
     /// The bound one core's zstd sets: ROIs per second of zstd alone compressing that output
     /// at the default level in 1 MiB chunks, as the writer does.
     replay_zstd_one_core_rois_per_s: f64,
+    /// Twice that: zstd alone on both cores, the most a replay with default options could do.
+    replay_zstd_two_core_bound_rois_per_s: f64,
+    /// `replay_rois_per_s` as a share of that bound.
+    replay_vs_zstd_two_core_bound: f64,
+    /// The same as `replay_uncompressed_rois_per_s` (the name for it).
+    replay_none_rois_per_s: f64,
     dense_bytes_per_s: f64,
     dense_plumb_bob_bytes_per_s: f64,
     memcpy_bytes_per_s: f64,
@@ -398,6 +404,9 @@ fn measure() -> anyhow::Result<Report> {
         replay_uncompressed_rois_per_s: replay.uncompressed_rois_per_s,
         replay_output_bytes: replay.output_bytes,
         replay_zstd_one_core_rois_per_s: replay.zstd_one_core_rois_per_s,
+        replay_zstd_two_core_bound_rois_per_s: 2.0 * replay.zstd_one_core_rois_per_s,
+        replay_vs_zstd_two_core_bound: replay.rois_per_s / (2.0 * replay.zstd_one_core_rois_per_s),
+        replay_none_rois_per_s: replay.uncompressed_rois_per_s,
         dense_bytes_per_s: g32.dense_bytes_per_s,
         dense_plumb_bob_bytes_per_s: g32.dense_plumb_bob_bytes_per_s,
         memcpy_bytes_per_s: g32.memcpy_bytes_per_s,
@@ -433,8 +442,10 @@ pub fn run(json: bool) -> CmdResult {
             report.sparse_fisheye_ns_per_roi
         );
         println!(
-            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s; uncompressed {:.0}; one core's zstd alone on its {:.0} MB: {:.0}",
+            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s ({:.2} of zstd's two-core bound {:.0}); uncompressed {:.0}; one core's zstd alone on its {:.0} MB: {:.0}",
             report.replay_rois_per_s,
+            report.replay_vs_zstd_two_core_bound,
+            report.replay_zstd_two_core_bound_rois_per_s,
             report.replay_uncompressed_rois_per_s,
             report.replay_output_bytes as f64 / 1e6,
             report.replay_zstd_one_core_rois_per_s

@@ -5,7 +5,9 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::{BackgroundWriter, QosProfile, Ros2McapWriter, WriterError, WriterOptions};
+use super::{
+    BackgroundWriter, ChunkCompression, QosProfile, Ros2McapWriter, WriterError, WriterOptions,
+};
 
 use crate::io::sink::{InputMessage, OutputError, Sink, SinkReport};
 use crate::msgs::foxglove_msgs::ImageAnnotations;
@@ -24,10 +26,65 @@ pub struct FileContents<'a> {
     pub passthrough: bool,
 }
 
+/// Where the writer's calls run: on the caller's thread when compression workers take the
+/// chunks (they are the other cores' work, and handing each message to a thread first would
+/// copy it once more), else on a thread of its own, which then compresses and writes while
+/// the caller reads and encodes.
+enum OutputWriter {
+    Here(Box<Ros2McapWriter>),
+    Background(BackgroundWriter),
+}
+
+impl OutputWriter {
+    fn new(path: &Path, options: &WriterOptions) -> Result<Self, WriterError> {
+        let writer = Ros2McapWriter::create_with(path, options)?;
+        let pooled = options.workers > 0 && options.compression != ChunkCompression::None;
+        Ok(match pooled {
+            true => Self::Here(Box::new(writer)),
+            false => Self::Background(BackgroundWriter::spawn(writer)?),
+        })
+    }
+
+    fn add_channel(&mut self, topic: &str, ty: &str, qos: QosProfile) -> Result<u16, WriterError> {
+        match self {
+            Self::Here(w) => w.add_channel(topic, ty, qos),
+            Self::Background(w) => w.add_channel(topic, ty, qos),
+        }
+    }
+
+    fn copy_channel(&mut self, ch: &mcap::Channel<'_>) -> Result<u16, WriterError> {
+        match self {
+            Self::Here(w) => w.copy_channel(ch),
+            Self::Background(w) => w.copy_channel(ch),
+        }
+    }
+
+    fn write(
+        &mut self,
+        ch: u16,
+        sequence: Option<u32>,
+        t: [u64; 2],
+        data: &[u8],
+    ) -> Result<(), WriterError> {
+        match (self, sequence) {
+            (Self::Here(w), None) => w.write(ch, t[0], t[1], data),
+            (Self::Here(w), Some(s)) => w.write_with_sequence(ch, s, t[0], t[1], data),
+            (Self::Background(w), None) => w.write(ch, t[0], t[1], data),
+            (Self::Background(w), Some(s)) => w.write_with_sequence(ch, s, t[0], t[1], data),
+        }
+    }
+
+    fn finish(self) -> Result<(), WriterError> {
+        match self {
+            Self::Here(w) => w.finish(),
+            Self::Background(w) => w.finish(),
+        }
+    }
+}
+
 pub struct FileSink {
-    /// On its own thread: chunk compression runs on the second core. `None` once the
-    /// first pass of `replay --loop` has ended (the file holds one pass).
-    writer: Option<BackgroundWriter>,
+    /// `None` once the first pass of `replay --loop` has ended (the file holds one pass).
+    writer: Option<OutputWriter>,
     channel: u16,
     annotations: Option<u16>,
     notes: ImageAnnotations,
@@ -43,7 +100,7 @@ impl FileSink {
         options: &WriterOptions,
         contents: &FileContents<'_>,
     ) -> Result<Self, WriterError> {
-        let mut writer = BackgroundWriter::spawn(Ros2McapWriter::create_with(path, options)?)?;
+        let mut writer = OutputWriter::new(path, options)?;
         let channel = writer.add_channel(
             contents.output_topic,
             RoiEncodingArray::TYPE_NAME,
@@ -83,12 +140,13 @@ impl Sink for FileSink {
         let Some(writer) = self.writer.as_mut() else {
             return Ok(());
         };
-        writer.write(self.channel, frame.log_time, frame.log_time, cdr)?;
+        let t = [frame.log_time; 2];
+        writer.write(self.channel, None, t, cdr)?;
         if let Some(channel) = self.annotations {
             annotations_into(frame, view, &mut self.notes);
             // Plain structs of numbers and strings: encoding cannot fail.
             if encode_into(&self.notes, &mut self.notes_cdr).is_ok() {
-                writer.write(channel, frame.log_time, frame.log_time, &self.notes_cdr)?;
+                writer.write(channel, None, t, &self.notes_cdr)?;
             }
         }
         Ok(())
@@ -106,7 +164,8 @@ impl Sink for FileSink {
                 id
             }
         };
-        writer.write_with_sequence(id, m.sequence, m.log_time, m.publish_time, &m.data)?;
+        let t = [m.log_time, m.publish_time];
+        writer.write(id, Some(m.sequence), t, &m.data)?;
         Ok(())
     }
 

@@ -14,4 +14,5 @@ pub use reader::{BoundedMessages, InputError, InputLog, LogFile, ReadOutcome, Re
 pub use synth_log::{SynthLogError, write_synth_log};
 pub use writer::{
     ChunkCompression, ROSBAG2_ZSTD_LEVEL, Ros2McapWriter, WriterError, WriterOptions,
+    default_workers,
 };

@@ -44,14 +44,36 @@ pub enum ChunkCompression {
 pub const ROSBAG2_ZSTD_LEVEL: u32 = 1;
 
 /// The writer's options; the default is rosbag2's compression, zstd at its default level (1),
-/// in the mcap crate's 1 MiB chunks (rosbag2's C++ writer uses 768 KiB).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// in the mcap crate's 1 MiB chunks (rosbag2's C++ writer uses 768 KiB), compressed on
+/// [`default_workers`] threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct WriterOptions {
     pub compression: ChunkCompression,
     /// 0: the compressor's default.
     pub level: u32,
     /// Largest uncompressed chunk; `None`: the mcap crate's default.
     pub chunk_size: Option<u64>,
+    /// Threads that compress full chunks while the next is filled (vendored mcap patch 0001);
+    /// 0: compress on the writing thread as messages come. The file is the same bytes for any
+    /// number.
+    pub workers: usize,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        Self {
+            compression: ChunkCompression::default(),
+            level: 0,
+            chunk_size: None,
+            workers: default_workers(),
+        }
+    }
+}
+
+/// Compression workers unless told otherwise: one per core the process may use, at most 4
+/// (a replay fills chunks on one thread; more workers than cores only take turns).
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 pub struct Ros2McapWriter {
@@ -100,8 +122,10 @@ impl Ros2McapWriter {
                 (ChunkCompression::Zstd, 0) => ROSBAG2_ZSTD_LEVEL,
                 (_, level) => level,
             })
-            // Single-threaded zstd: output independent of the machine's core count.
+            // Single-threaded zstd: output independent of the machine's core count. The
+            // workers compress whole chunks instead, with the same bytes for any count.
             .compression_threads(0)
+            .compression_workers(o.workers)
             .chunk_size(o.chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
             .create(BufWriter::new(file))?;
         Ok(Self {

@@ -211,10 +211,12 @@ async fn record_async(
     super::patched_dds::bound_fragmented_samples(params.max_message_bytes);
     let mut graph = RosGraph::new(ros, "kpe_record", NodeOptions::new())?;
     // 64 KiB chunks: if the recorder is killed, the file is readable up to the last one.
+    // Compressed as they fill, so no chunk waits in a pool when it is.
     let mut writer = Ros2McapWriter::create_with(
         out,
         &WriterOptions {
             chunk_size: Some(64 * 1024),
+            workers: 0,
             ..opts.output
         },
     )?;
