@@ -91,6 +91,11 @@ struct Report {
     replay_zstd_two_core_bound_rois_per_s: f64,
     /// `replay_rois_per_s` as a share of that bound.
     replay_vs_zstd_two_core_bound: f64,
+    /// The same replay with its chunks compressed on the writer's one thread (no workers, as
+    /// before the pool), in turns with the default in the same run.
+    replay_one_thread_compression_rois_per_s: f64,
+    /// `replay_rois_per_s` over that.
+    replay_pool_vs_one_thread: f64,
     /// The same as `replay_uncompressed_rois_per_s` (the name for it).
     replay_none_rois_per_s: f64,
     dense_bytes_per_s: f64,
@@ -290,9 +295,11 @@ fn sparse_ns_per_roi(model: &CameraModel, boxes: &[PixelBox]) -> f64 {
 
 /// The replay figures: ROIs per second of a whole `replay` (read, decode, encode, write the
 /// output file) of 3000 synthetic KITTI frames x 30 boxes, in a temporary folder, best of 3,
-/// with default options and with `--compression none`; and the bound zstd sets.
+/// with default options, with the compression on the writer's one thread (no workers) and with
+/// `--compression none`; and the bound zstd sets.
 struct ReplayFigures {
     rois_per_s: f64,
+    one_thread_rois_per_s: f64,
     uncompressed_rois_per_s: f64,
     output_bytes: u64,
     zstd_one_core_rois_per_s: f64,
@@ -331,9 +338,9 @@ fn replay_figures() -> anyhow::Result<ReplayFigures> {
         loop_until: None,
     };
     let out = dir.join("out.mcap");
-    let best = |opts: &ReplayOptions| -> anyhow::Result<(f64, u64)> {
+    let best = |opts: &ReplayOptions, runs: usize| -> anyhow::Result<(f64, u64)> {
         let mut best = (0.0f64, 0);
-        for _ in 0..3 {
+        for _ in 0..runs {
             // A new file each time: truncating the last run's 110 MB is not the replay's work.
             let _ = std::fs::remove_file(&out);
             let start = Instant::now();
@@ -348,17 +355,31 @@ fn replay_figures() -> anyhow::Result<ReplayFigures> {
         }
         Ok(best)
     };
-    let (rois_per_s, rois) = best(&opts)?;
+    // The pool against one compressing thread, taken in turns: this machine's speed drifts.
+    let one_thread = ReplayOptions {
+        output: WriterOptions {
+            workers: 0,
+            ..WriterOptions::default()
+        },
+        ..opts.clone()
+    };
+    let (mut rois_per_s, mut one_thread_rois_per_s, mut rois) = (0.0f64, 0.0f64, 0);
+    for _ in 0..3 {
+        let (rate, n) = best(&opts, 1)?;
+        (rois_per_s, rois) = (rois_per_s.max(rate), n);
+        one_thread_rois_per_s = one_thread_rois_per_s.max(best(&one_thread, 1)?.0);
+    }
     opts.output = WriterOptions {
         compression: ChunkCompression::None,
         ..WriterOptions::default()
     };
-    let (uncompressed_rois_per_s, _) = best(&opts)?;
+    let (uncompressed_rois_per_s, _) = best(&opts, 3)?;
     let bytes = std::fs::read(&out)?;
     let zstd_seconds = zstd_seconds(&bytes)?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(ReplayFigures {
         rois_per_s,
+        one_thread_rois_per_s,
         uncompressed_rois_per_s,
         output_bytes: bytes.len() as u64,
         zstd_one_core_rois_per_s: rois as f64 / zstd_seconds,
@@ -407,6 +428,8 @@ fn measure() -> anyhow::Result<Report> {
         replay_zstd_two_core_bound_rois_per_s: 2.0 * replay.zstd_one_core_rois_per_s,
         replay_vs_zstd_two_core_bound: replay.rois_per_s / (2.0 * replay.zstd_one_core_rois_per_s),
         replay_none_rois_per_s: replay.uncompressed_rois_per_s,
+        replay_one_thread_compression_rois_per_s: replay.one_thread_rois_per_s,
+        replay_pool_vs_one_thread: replay.rois_per_s / replay.one_thread_rois_per_s,
         dense_bytes_per_s: g32.dense_bytes_per_s,
         dense_plumb_bob_bytes_per_s: g32.dense_plumb_bob_bytes_per_s,
         memcpy_bytes_per_s: g32.memcpy_bytes_per_s,
@@ -442,8 +465,9 @@ pub fn run(json: bool) -> CmdResult {
             report.sparse_fisheye_ns_per_roi
         );
         println!(
-            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s ({:.2} of zstd's two-core bound {:.0}); uncompressed {:.0}; one core's zstd alone on its {:.0} MB: {:.0}",
+            "replay 3000 frames x 30 boxes (output written): {:.0} ROIs/s ({:.2}x one compressing thread; {:.2} of zstd's two-core bound {:.0}); uncompressed {:.0}; one core's zstd alone on its {:.0} MB: {:.0}",
             report.replay_rois_per_s,
+            report.replay_pool_vs_one_thread,
             report.replay_vs_zstd_two_core_bound,
             report.replay_zstd_two_core_bound_rois_per_s,
             report.replay_uncompressed_rois_per_s,
