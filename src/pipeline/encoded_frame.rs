@@ -7,6 +7,8 @@ use crate::msgs::kpe_msgs::{RoiEncoding, RoiEncodingArray};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
 
+use super::cdr_writer::CdrWriter;
+
 /// One encoded box.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RoiRecord {
@@ -331,9 +333,7 @@ impl EncodedFrame {
 
     /// As [`Self::write_cdr`], with the blocks `b` (of [`Self::block_sizes`]) given.
     pub fn write_cdr_with(&self, b: BlockView<'_>, buf: &mut Vec<u8>) {
-        buf.clear();
-        buf.extend_from_slice(&[0, 1, 0, 0]);
-        let mut w = CdrWriter { buf };
+        let mut w = CdrWriter::start(buf);
         w.header(&self.header);
         w.u32(self.image_width);
         w.u32(self.image_height);
@@ -388,57 +388,4 @@ impl EncodedFrame {
 /// the wrong size are a caller's bug; they give empty entries rather than a panic).
 fn part<T>(v: &[T], i: usize, n: usize) -> &[T] {
     v.get(i * n..(i + 1) * n).unwrap_or(&[])
-}
-
-/// Little-endian CDR primitives, aligned relative to the payload after the 4-byte
-/// encapsulation header. Hand-written for bulk float copies; `msgs::cdr` covers the rest.
-struct CdrWriter<'a> {
-    buf: &'a mut Vec<u8>,
-}
-
-impl CdrWriter<'_> {
-    fn align(&mut self, n: usize) {
-        let pos = self.buf.len() - 4;
-        let pad = (n - pos % n) % n;
-        self.buf.resize(self.buf.len() + pad, 0);
-    }
-    fn u8(&mut self, v: u8) {
-        self.buf.push(v);
-    }
-    fn u32(&mut self, v: u32) {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    fn i32(&mut self, v: i32) {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f64(&mut self, v: f64) {
-        self.align(8);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    fn string(&mut self, s: &str) {
-        self.u32(s.len() as u32 + 1);
-        self.buf.extend_from_slice(s.as_bytes());
-        self.buf.push(0);
-    }
-    fn bytes(&mut self, v: &[u8]) {
-        self.u32(v.len() as u32);
-        self.buf.extend_from_slice(v);
-    }
-    fn f32s(&mut self, v: &[f32]) {
-        self.u32(v.len() as u32);
-        // On a little-endian machine a float's bytes are already CDR's: one copy.
-        #[cfg(target_endian = "little")]
-        self.buf.extend_from_slice(bytemuck::cast_slice(v));
-        #[cfg(not(target_endian = "little"))]
-        for x in v {
-            self.buf.extend_from_slice(&x.to_le_bytes());
-        }
-    }
-    fn header(&mut self, h: &Header) {
-        self.i32(h.stamp.sec);
-        self.u32(h.stamp.nanosec);
-        self.string(&h.frame_id);
-    }
 }

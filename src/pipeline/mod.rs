@@ -5,6 +5,7 @@
 
 mod annotations;
 mod assembler;
+mod cdr_writer;
 pub mod compressed;
 mod config;
 mod counters;
@@ -13,7 +14,7 @@ mod inputs;
 mod problem;
 mod processor;
 
-pub use annotations::annotations_into;
+pub use annotations::{annotations_cdr_into, annotations_into};
 pub use assembler::{AssembledFrame, FrameAssembler, QueueLengths};
 pub use config::{CameraInfoPolicy, CropFormat, ImageTransport, Mode, PipelineConfig};
 pub use counters::Counters;

@@ -10,10 +10,10 @@ use super::{
 };
 
 use crate::io::sink::{InputMessage, OutputError, Sink, SinkReport};
+use crate::msgs::RosMessage;
 use crate::msgs::foxglove_msgs::ImageAnnotations;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
-use crate::msgs::{RosMessage, encode_into};
-use crate::pipeline::{BlockView, EncodedFrame, annotations_into};
+use crate::pipeline::{BlockView, EncodedFrame, annotations_cdr_into, annotations_into};
 
 /// What a file output holds besides the encodings.
 #[derive(Debug, Clone, Default)]
@@ -144,10 +144,8 @@ impl Sink for FileSink {
         writer.write(self.channel, None, t, cdr)?;
         if let Some(channel) = self.annotations {
             annotations_into(frame, view, &mut self.notes);
-            // Plain structs of numbers and strings: encoding cannot fail.
-            if encode_into(&self.notes, &mut self.notes_cdr).is_ok() {
-                writer.write(channel, None, t, &self.notes_cdr)?;
-            }
+            annotations_cdr_into(&self.notes, &mut self.notes_cdr);
+            writer.write(channel, None, t, &self.notes_cdr)?;
         }
         Ok(())
     }
