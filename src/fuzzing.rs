@@ -12,16 +12,38 @@ use crate::encoding::{Interpolation, Outside};
 use crate::geometry::{CameraModel, LensMode, PixelBox};
 use crate::io::mcap::InputLog;
 use crate::msgs;
+use crate::msgs::detection_boxes::DetectionBoxes;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::kpe_msgs::RoiEncodingArray;
 use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 use crate::pipeline::{CropFormat, ImageTransport, Input, Pipeline};
 
+/// The pipeline's own reader of detections and the serde decode agree on every input: both
+/// refuse it, or both read the same boxes (a disagreement is a crash the fuzzer reports).
+fn same_detections_both_ways(data: &[u8]) {
+    let mut boxes = DetectionBoxes::default();
+    let by_hand = boxes.read_cdr(data).map(|()| &boxes);
+    let by_serde = msgs::decode::<Detection2DArray>(data).map(|m| {
+        let mut d = DetectionBoxes::default();
+        d.fill_from(&m);
+        d
+    });
+    match (by_hand, by_serde) {
+        (Ok(a), Ok(b)) => assert!(a.header == b.header && a.len() == b.len()),
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+        (a, b) => panic!(
+            "the readers disagree: {:?} against {:?}",
+            a.is_ok(),
+            b.is_ok()
+        ),
+    }
+}
+
 /// Every input type's CDR decoder, then the bytes as each input of a pipeline with crops on.
 pub fn cdr_inputs(data: &[u8]) {
     let _ = msgs::decode::<CameraInfo>(data);
-    let _ = msgs::decode::<Detection2DArray>(data);
+    same_detections_both_ways(data);
     let _ = msgs::decode::<Image>(data);
     let _ = msgs::decode::<RoiEncodingArray>(data);
     let _ = msgs::decode::<DiagnosticArray>(data);

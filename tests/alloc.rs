@@ -1,5 +1,6 @@
-//! Steady-state frame processing allocates nothing: once warm, `Pipeline::next_frame` and
-//! `EncodedFrame::write_cdr` run without a single heap allocation (inputs are decoded first),
+//! Steady-state frame processing allocates nothing: once warm, reading the detections' CDR,
+//! `Pipeline::next_frame` and `EncodedFrame::write_cdr` run without a single heap allocation
+//! (camera infos and images are decoded first),
 //! on every path a frame takes: sparse, dense (split over two cores for big frames), crops from
 //! raw and JPEG images, tensors, and the Foxglove annotations. Allocations are counted in
 //! the whole process, the helper thread of big frames included; the paths run one after
@@ -11,7 +12,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use kpe_node::config::Parameters;
-use kpe_node::pipeline::Pipeline;
+use kpe_node::pipeline::{Input, Pipeline};
 
 /// Counts allocations of every thread while armed.
 struct Counting;
@@ -90,8 +91,8 @@ enum Image {
     Jpeg,
 }
 
-/// Twelve frames through a pipeline of `p`; from the third on, `next_frame`, `write_cdr` and
-/// the annotations run armed and may not allocate.
+/// Twelve frames through a pipeline of `p`; from the third on, the detections' push,
+/// `next_frame`, `write_cdr` and the annotations run armed and may not allocate.
 fn warm_frames(what: &str, p: &Parameters, image: Image) {
     use kpe_node::msgs::foxglove_msgs::ImageAnnotations;
     use kpe_node::msgs::sensor_msgs::CompressedImage;
@@ -122,9 +123,11 @@ fn warm_frames(what: &str, p: &Parameters, image: Image) {
                 data: jpeg.clone(),
             }),
         }
-        pipe.push_detections(det, i as u64);
-        // Any image is decoded inside `next_frame`.
+        // The detections arrive as CDR, read into buffers an earlier frame left; any image
+        // is decoded inside `next_frame`.
+        let det = kpe_node::msgs::encode(&det).expect("encode");
         let (crops, n) = armed(|| {
+            pipe.push(Input::Detections, &det, i as u64);
             let frame = pipe.next_frame().expect("frame");
             frame.write_cdr(&mut buf);
             kpe_node::pipeline::annotations_into(frame, &frame.blocks(), &mut notes);

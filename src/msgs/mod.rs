@@ -6,6 +6,7 @@
 
 pub mod builtin_interfaces;
 pub mod cdr;
+pub mod detection_boxes;
 pub mod diagnostic_msgs;
 pub mod foxglove_msgs;
 pub mod geometry_msgs;

@@ -11,13 +11,13 @@ use std::sync::Arc;
 use super::config::CameraInfoPolicy;
 use super::counters::Counters;
 use super::inputs::HeldImage;
+use crate::msgs::detection_boxes::DetectionBoxes;
 use crate::msgs::sensor_msgs::CameraInfo;
-use crate::msgs::vision_msgs::Detection2DArray;
 
 /// Everything one frame needs, matched.
 #[derive(Debug, Clone)]
 pub struct AssembledFrame {
-    pub detections: Detection2DArray,
+    pub detections: DetectionBoxes,
     /// Log time (ns) of the detections message, carried to the output.
     pub log_time: u64,
     pub camera_info: Arc<CameraInfo>,
@@ -47,7 +47,9 @@ pub struct FrameAssembler {
     infos: VecDeque<Arc<CameraInfo>>,
     images: VecDeque<HeldImage>,
     /// Detections waiting, sorted by stamp (arrival order among equal stamps).
-    pending: VecDeque<(Detection2DArray, u64)>,
+    pending: VecDeque<(DetectionBoxes, u64)>,
+    /// Emptied detections whose buffers the next messages reuse.
+    spare: Vec<DetectionBoxes>,
     last_emitted: Option<i64>,
     /// Set by `finish`: nothing more will arrive, so waiting frames are released or dropped.
     finished: bool,
@@ -72,6 +74,7 @@ impl FrameAssembler {
             infos: VecDeque::new(),
             images: VecDeque::new(),
             pending: VecDeque::new(),
+            spare: Vec::new(),
             last_emitted: None,
             finished: false,
         }
@@ -121,10 +124,25 @@ impl FrameAssembler {
         }
     }
 
-    pub fn push_detections(&mut self, det: Detection2DArray, log_time: u64, c: &mut Counters) {
+    /// Detections to fill, with buffers a past frame left when there is one.
+    pub fn spare_detections(&mut self) -> DetectionBoxes {
+        self.spare.pop().unwrap_or_default()
+    }
+
+    /// Detections done with: their buffers serve a later message. At most as many are kept
+    /// as can wait at once.
+    pub fn give_back(&mut self, mut det: DetectionBoxes) {
+        if self.spare.len() <= 2 * self.queue_size {
+            det.clear();
+            self.spare.push(det);
+        }
+    }
+
+    pub fn push_detections(&mut self, det: DetectionBoxes, log_time: u64, c: &mut Counters) {
         let stamp = det.header.stamp.as_nanos();
         if self.last_emitted.is_some_and(|last| stamp < last) {
             c.out_of_order += 1;
+            self.give_back(det);
             return;
         }
         let at = self
@@ -135,7 +153,9 @@ impl FrameAssembler {
         // its image is missing, else drops it (counted either way). If nobody pops, the queue
         // still never holds more than twice its size.
         if self.pending.len() > 2 * self.queue_size {
-            self.pending.pop_front();
+            if let Some((dropped, _)) = self.pending.pop_front() {
+                self.give_back(dropped);
+            }
             c.queue_drops += 1;
         }
     }
@@ -151,7 +171,9 @@ impl FrameAssembler {
         self.latest_info = self.fallback_info.clone();
         self.infos.clear();
         self.images.clear();
-        self.pending.clear();
+        while let Some((det, _)) = self.pending.pop_front() {
+            self.give_back(det);
+        }
         self.last_emitted = None;
         self.finished = false;
     }
@@ -230,7 +252,9 @@ impl FrameAssembler {
             match verdict {
                 Verdict::Wait => return None,
                 Verdict::Drop => {
-                    self.pending.pop_front();
+                    if let Some((dropped, _)) = self.pending.pop_front() {
+                        self.give_back(dropped);
+                    }
                 }
                 Verdict::Ready => {
                     let (detections, log_time) = self.pending.pop_front()?;
@@ -276,11 +300,10 @@ mod tests {
             frame_id: String::new(),
         }
     }
-    fn det(sec: i32) -> Detection2DArray {
-        Detection2DArray {
-            header: hdr(sec),
-            detections: vec![],
-        }
+    fn det(sec: i32) -> DetectionBoxes {
+        let mut d = DetectionBoxes::default();
+        d.header = hdr(sec);
+        d
     }
     fn info(sec: i32) -> CameraInfo {
         CameraInfo {

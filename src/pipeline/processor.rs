@@ -17,6 +17,8 @@ use crate::encoding::{
 };
 use crate::geometry::{BoxError, CalibrationError, CameraModel, LensMode, PixelBox};
 use crate::msgs;
+use crate::msgs::CdrError;
+use crate::msgs::detection_boxes::DetectionBoxes;
 use crate::msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use crate::msgs::vision_msgs::Detection2DArray;
 use thiserror::Error;
@@ -230,7 +232,7 @@ impl Pipeline {
         }
         let pushed = match input {
             Input::CameraInfo => msgs::decode(bytes).map(|m| self.push_camera_info(m)),
-            Input::Detections => msgs::decode(bytes).map(|m| self.push_detections(m, log_time)),
+            Input::Detections => self.push_detections_cdr(bytes, log_time),
             Input::Image => HeldImage::from_cdr(bytes)
                 .map(|image| self.assembler.push_image(image, &mut self.counters)),
             Input::CompressedImage => msgs::decode(bytes).map(|image| {
@@ -264,9 +266,24 @@ impl Pipeline {
 
     /// Detections decoded by a transport, with their log time (ns).
     pub fn push_detections(&mut self, det: Detection2DArray, log_time: u64) {
+        let mut boxes = self.assembler.spare_detections();
+        boxes.fill_from(&det);
         self.counters.frames_in += 1;
         self.assembler
-            .push_detections(det, log_time, &mut self.counters);
+            .push_detections(boxes, log_time, &mut self.counters);
+    }
+
+    /// Detections as CDR, read into buffers of an earlier frame (no allocation once warm).
+    fn push_detections_cdr(&mut self, bytes: &[u8], log_time: u64) -> Result<(), CdrError> {
+        let mut boxes = self.assembler.spare_detections();
+        if let Err(e) = boxes.read_cdr(bytes) {
+            self.assembler.give_back(boxes);
+            return Err(e);
+        }
+        self.counters.frames_in += 1;
+        self.assembler
+            .push_detections(boxes, log_time, &mut self.counters);
+        Ok(())
     }
 
     /// An image decoded by a transport (used only when crops are on).
@@ -516,11 +533,13 @@ impl Pipeline {
             Err(e) => {
                 self.counters.skipped_bad_calibration += 1;
                 self.last_problem = Some(Problem::BadCalibration(e));
+                self.assembler.give_back(f.detections);
                 return false;
             }
         };
         self.collect_boxes(&f.detections, &model);
         self.fill_frame_header(&f.detections, &model);
+        self.assembler.give_back(f.detections);
         self.frame.clear_blocks();
         let image = f.image.and_then(|held| self.decode_held(held));
         let croppable = self.prepare_crops(image.as_ref());
@@ -570,7 +589,7 @@ impl Pipeline {
     }
 
     /// The frame's boxes: validated, clipped, capped by the limits; each drop counted.
-    fn collect_boxes(&mut self, detections: &Detection2DArray, model: &CameraModel) {
+    fn collect_boxes(&mut self, detections: &DetectionBoxes, model: &CameraModel) {
         let per_roi_bytes = self.per_roi_bytes();
         let p = &self.config;
         let grid = (p.encoding.dense.width, p.encoding.dense.height);
@@ -578,8 +597,7 @@ impl Pipeline {
         self.boxes.clear();
         self.crop_boxes.clear();
         self.frame.num_rois = 0;
-        for (index, d) in detections.detections.iter().enumerate() {
-            let b = &d.bbox;
+        for (index, (b, id)) in detections.iter().enumerate() {
             let pb = PixelBox::from_center_size(
                 b.center.position.x,
                 b.center.position.y,
@@ -595,7 +613,7 @@ impl Pipeline {
                         continue;
                     }
                     self.frame
-                        .push_record(index, &d.id, &region.encoded, region.beyond_image);
+                        .push_record(index, id, &region.encoded, region.beyond_image);
                     self.boxes.push(region.encoded);
                     self.crop_boxes.push(region.cropped);
                 }
@@ -606,7 +624,7 @@ impl Pipeline {
     }
 
     /// Header, intrinsics and block shapes of the frame being prepared.
-    fn fill_frame_header(&mut self, detections: &Detection2DArray, model: &CameraModel) {
+    fn fill_frame_header(&mut self, detections: &DetectionBoxes, model: &CameraModel) {
         let (p, enc, out) = (&self.config, &self.enc, &mut self.frame);
         // Field by field: a derived `clone_from` would allocate a new frame_id every frame.
         out.header.stamp = detections.header.stamp;

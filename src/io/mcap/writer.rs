@@ -40,6 +40,12 @@ pub enum ChunkCompression {
     None,
 }
 
+/// The file's write buffer. The mcap writer writes each record of an uncompressed chunk
+/// (and each message's 31-byte header) on its own; with std's 8 KiB buffer every message of
+/// a few KiB became two system calls. A chunk's end seeks back to its header, which flushes
+/// the buffer, so a chunk still reaches the file when it is finished.
+const WRITE_BUFFER_BYTES: usize = 1 << 20;
+
 /// The zstd level rosbag2 writes MCAP chunks with unless told otherwise.
 pub const ROSBAG2_ZSTD_LEVEL: u32 = 1;
 
@@ -127,7 +133,7 @@ impl Ros2McapWriter {
             .compression_threads(0)
             .compression_workers(o.workers)
             .chunk_size(o.chunk_size.or(Some(WriteOptions::DEFAULT_CHUNK_SIZE)))
-            .create(BufWriter::new(file))?;
+            .create(BufWriter::with_capacity(WRITE_BUFFER_BYTES, file))?;
         Ok(Self {
             w,
             sequences: BTreeMap::new(),
