@@ -368,4 +368,36 @@ mod tests {
         assert!(f.image.is_none());
         assert_eq!(c.crops_no_image, 2);
     }
+
+    #[test]
+    fn detections_buffers_come_back_emptied_and_are_kept_within_the_queues_bound() {
+        use crate::msgs::vision_msgs::BoundingBox2D;
+        let mut c = Counters::default();
+        let mut a = FrameAssembler::new(CameraInfoPolicy::Latest, 0.0, 2, false);
+        a.push_camera_info(info(0), &mut c);
+        // Ten frames for a queue of two: the overflow's dropped frames give theirs back too.
+        for s in 1..=10 {
+            let mut d = a.spare_detections();
+            assert!(
+                d.is_empty() && d.header.frame_id.is_empty(),
+                "frame {s}: emptied"
+            );
+            d.header = hdr(s);
+            d.header.frame_id.push_str("camera");
+            d.push(BoundingBox2D::default(), "an id");
+            a.push_detections(d, s as u64, &mut c);
+        }
+        while let Some(f) = a.pop_ready(&mut c) {
+            a.give_back(f.detections);
+        }
+        for _ in 0..20 {
+            a.give_back(DetectionBoxes::default());
+        }
+        assert_eq!(a.spare.len(), 2 * 2 + 1);
+        assert!(
+            a.spare
+                .iter()
+                .all(|d| d.is_empty() && d.header == Header::default())
+        );
+    }
 }
