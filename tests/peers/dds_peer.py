@@ -210,11 +210,16 @@ class Peer:
         every `patience` s until answered: our reader matching the node's reply writer does
         not mean that writer has matched our reader yet, and a reply written before then is
         lost to us. The endpoints are this call's, so a late second answer goes with them."""
+        return self.call_counted(service, req_type, resp_type, request, timeout, patience)[0]
+
+    def call_counted(self, service, req_type, resp_type, request, timeout=10.0, patience=2.0):
+        """As `call`: the reply, and how many times the request went out (the node may have
+        served each of them, its reply to the earlier ones lost)."""
         w = DataWriter(self.dp, Topic(self.dp, f"rq/{NODE}/{service}Request", req_type), qos=SERVICE)
         r = DataReader(self.dp, Topic(self.dp, f"rr/{NODE}/{service}Reply", resp_type), qos=SERVICE)
         wait_until(f"{service} server", lambda: w.get_matched_subscriptions() and r.get_matched_publications())
-        got, _ = ask_until_answered(lambda: w.write(request), r.take, service, patience, timeout)
-        return got[0]
+        got, sent = ask_until_answered(lambda: w.write(request), r.take, service, patience, timeout)
+        return got[0], sent
 
 
 def ask_until_answered(send, take, what, patience=2.0, timeout=10.0):
@@ -311,14 +316,20 @@ def check(n):
     diag_r = p.reader("rt/diagnostics", T.DiagnosticArray)
     p.wait_matched(enc_r, diag_r)
 
-    # No parameter set applied yet: declaring the parameters at start-up is not one.
+    # No parameter set applied yet: declaring the parameters at start-up is not one. The
+    # newest report counts (reports pile up while the services are called); every value
+    # seen is kept, to say on a timeout what did arrive.
+    seen = []
+
     def sets_applied():
+        values = []
         for a in valid(diag_r.take(N=100)):
             for st in a.status:
                 v = {kv.key: kv.value for kv in st.values}
                 if "parameter sets applied" in v:
-                    return v["parameter sets applied"]
-        return None
+                    values.append(v["parameter sets applied"])
+        seen.extend(values)
+        return values[-1] if values else None
 
     before = []
     wait_until("diagnostics", lambda: before.append(sets_applied()) or before[-1] is not None, 30)
@@ -337,13 +348,25 @@ def check(n):
     res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
                  T.SetParametersRequest(parameters=[T.Parameter(name="topics.output", value=T.ParameterValue(type=4, string_value="/x"))])).results[0]
     assert not res.successful and "start-up" in res.reason, res
-    res = p.call("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
-                 T.SetParametersRequest(parameters=[T.Parameter(name="num_frequencies", value=pv_int(3))])).results[0]
+    res, sets_sent = p.call_counted("set_parameters", T.SetParametersRequest, T.SetParametersResponse,
+                                    T.SetParametersRequest(parameters=[T.Parameter(name="num_frequencies", value=pv_int(3))]))
+    res = res.results[0]
     assert res.successful, res
     got = p.call("get_parameters", T.GetParametersRequest, T.GetParametersResponse, T.GetParametersRequest(names=["num_frequencies"]))
     assert got.values[0].integer_value == 3, got
-    # Applied between frames, at the node's next tick, which its diagnostics then count.
-    wait_until("diagnostics counting the parameter set applied", lambda: sets_applied() == "1", 30)
+    # Applied between frames, at the node's next tick, which its diagnostics then count: once
+    # for each tick that found a set waiting. A request sent again (its first reply lost) is
+    # a set of its own, so up to `sets_sent` are counted, and at least one.
+    since = len(seen)
+
+    def reports_since_the_set():
+        return f"{len(seen) - since} reports since the set, saying {seen[since:][-5:]}"
+
+    def counted(v):
+        return v is not None and 1 <= int(v) <= sets_sent
+
+    wait_until(f"diagnostics counting the parameter set applied (sent {sets_sent} times)",
+               lambda: counted(sets_applied()), 30, reports_since_the_set)
 
     infos, dets = {}, {}
     for i in range(n):
