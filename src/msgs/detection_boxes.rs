@@ -41,6 +41,14 @@ impl DetectionBoxes {
         self.boxes.is_empty()
     }
 
+    /// Heap bytes the buffers hold, used or not.
+    pub fn capacity_bytes(&self) -> usize {
+        self.header.frame_id.capacity()
+            + self.boxes.capacity() * std::mem::size_of::<BoundingBox2D>()
+            + self.ids.capacity()
+            + self.id_ends.capacity() * std::mem::size_of::<usize>()
+    }
+
     pub fn push(&mut self, bbox: BoundingBox2D, id: &str) {
         self.boxes.push(bbox);
         self.ids.push_str(id);

@@ -14,6 +14,10 @@ use super::inputs::HeldImage;
 use crate::msgs::detection_boxes::DetectionBoxes;
 use crate::msgs::sensor_msgs::CameraInfo;
 
+/// The largest detections buffers kept for reuse: some 20 000 boxes (a frame of a few
+/// hundred boxes takes a few tens of KiB).
+pub const SPARE_MAX_BYTES: usize = 1 << 20;
+
 /// Everything one frame needs, matched.
 #[derive(Debug, Clone)]
 pub struct AssembledFrame {
@@ -130,9 +134,10 @@ impl FrameAssembler {
     }
 
     /// Detections done with: their buffers serve a later message. At most as many are kept
-    /// as can wait at once.
+    /// as can wait at once, and none grown past [`SPARE_MAX_BYTES`] by a huge message (which
+    /// would otherwise stay allocated after it).
     pub fn give_back(&mut self, mut det: DetectionBoxes) {
-        if self.spare.len() <= 2 * self.queue_size {
+        if self.spare.len() <= 2 * self.queue_size && det.capacity_bytes() <= SPARE_MAX_BYTES {
             det.clear();
             self.spare.push(det);
         }
@@ -399,5 +404,15 @@ mod tests {
                 .iter()
                 .all(|d| d.is_empty() && d.header == Header::default())
         );
+        // A buffer a huge message grew is let go, not kept.
+        let mut a = FrameAssembler::new(CameraInfoPolicy::Latest, 0.0, 2, false);
+        let mut huge = DetectionBoxes::default();
+        huge.push(BoundingBox2D::default(), &"x".repeat(SPARE_MAX_BYTES));
+        a.give_back(huge);
+        let mut small = DetectionBoxes::default();
+        small.push(BoundingBox2D::default(), "an id");
+        a.give_back(small);
+        assert_eq!(a.spare.len(), 1);
+        assert!(a.spare[0].capacity_bytes() < SPARE_MAX_BYTES);
     }
 }
