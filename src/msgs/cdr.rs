@@ -48,17 +48,26 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, CdrError> {
 /// Like [`decode`], for a type that borrows its strings and byte sequences from `bytes`
 /// (no copy, no allocation).
 pub fn decode_borrowed<'de, T: Deserialize<'de>>(bytes: &'de [u8]) -> Result<T, CdrError> {
+    let (big_endian, payload) = split_encapsulation(bytes)?;
+    let malformed = |e: cdr_encoding::Error| CdrError::Malformed(e.to_string());
+    match big_endian {
+        false => cdr_encoding::from_bytes::<T, LittleEndian>(payload)
+            .map(|(v, _)| v)
+            .map_err(malformed),
+        true => cdr_encoding::from_bytes::<T, BigEndian>(payload)
+            .map(|(v, _)| v)
+            .map_err(malformed),
+    }
+}
+
+/// The payload after the encapsulation header, and whether it is big endian.
+pub(crate) fn split_encapsulation(bytes: &[u8]) -> Result<(bool, &[u8]), CdrError> {
     let (header, payload) = bytes
         .split_at_checked(4)
         .ok_or(CdrError::MissingHeader(bytes.len()))?;
-    let malformed = |e: cdr_encoding::Error| CdrError::Malformed(e.to_string());
     match [header[0], header[1]] {
-        CDR_LE => cdr_encoding::from_bytes::<T, LittleEndian>(payload)
-            .map(|(v, _)| v)
-            .map_err(malformed),
-        CDR_BE => cdr_encoding::from_bytes::<T, BigEndian>(payload)
-            .map(|(v, _)| v)
-            .map_err(malformed),
+        CDR_LE => Ok((false, payload)),
+        CDR_BE => Ok((true, payload)),
         [a, b] => Err(CdrError::UnknownEncapsulation(a, b)),
     }
 }

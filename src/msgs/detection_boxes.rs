@@ -9,7 +9,7 @@
 //! compares the two on valid, cut and corrupted messages).
 
 use super::builtin_interfaces::Time;
-use super::cdr::CdrError;
+use super::cdr::{CdrError, split_encapsulation};
 use super::std_msgs::Header;
 use super::vision_msgs::{BoundingBox2D, Detection2DArray, Point2D, Pose2D};
 
@@ -78,14 +78,7 @@ impl DetectionBoxes {
     /// byte order, trailing bytes ignored). On an error the contents are unspecified.
     pub fn read_cdr(&mut self, bytes: &[u8]) -> Result<(), CdrError> {
         self.clear();
-        let (encapsulation, payload) = bytes
-            .split_at_checked(4)
-            .ok_or(CdrError::MissingHeader(bytes.len()))?;
-        let big_endian = match [encapsulation[0], encapsulation[1]] {
-            [0x00, 0x01] => false,
-            [0x00, 0x00] => true,
-            [a, b] => return Err(CdrError::UnknownEncapsulation(a, b)),
-        };
+        let (big_endian, payload) = split_encapsulation(bytes)?;
         let mut r = Reader {
             data: payload,
             pos: 0,
